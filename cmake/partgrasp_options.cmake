@@ -1,0 +1,25 @@
+# Warnings, sanitizers and machine flags for every partgrasp target.
+add_library(partgrasp_flags INTERFACE)
+target_compile_options(partgrasp_flags INTERFACE -Wall -Wextra)
+
+if(PARTGRASP_NATIVE)
+  target_compile_options(partgrasp_flags INTERFACE -march=native)
+endif()
+
+if(PARTGRASP_SANITIZE)
+  string(REPLACE "," ";" _sanitizers "${PARTGRASP_SANITIZE}")
+  foreach(_s IN LISTS _sanitizers)
+    if(NOT _s MATCHES "^(address|undefined|thread|leak)$")
+      message(FATAL_ERROR "PARTGRASP_SANITIZE: unknown sanitizer '${_s}' (address, undefined, thread, leak)")
+    endif()
+  endforeach()
+  string(REPLACE ";" "," _list "${_sanitizers}")
+  target_compile_options(partgrasp_flags INTERFACE -fsanitize=${_list} -fno-omit-frame-pointer -g)
+  target_link_options(partgrasp_flags INTERFACE -fsanitize=${_list})
+endif()
+
+# A layer's sources: every .cpp in <layer>/src, so a new file needs no CMake edit.
+function(partgrasp_layer_sources out dir)
+  file(GLOB_RECURSE _srcs CONFIGURE_DEPENDS "${dir}/*.cpp")
+  set(${out} ${_srcs} PARENT_SCOPE)
+endfunction()

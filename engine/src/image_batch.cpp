@@ -1,0 +1,15 @@
+#include "partgrasp/engine/image_batch.hpp"
+
+#include <limits>
+
+namespace partgrasp {
+
+ImageBatch::ImageBatch(int v, int w, int h, bool with_labels) : views(v), width(w), height(h) {
+  const std::size_t n = std::size_t(v) * w * h;
+  mask.assign(n, 0);
+  index.assign(n, kEmptyIndex);
+  depth.assign(n, std::numeric_limits<float>::infinity());
+  if (with_labels) label.assign(n, kNoLabel);
+}
+
+}  // namespace partgrasp

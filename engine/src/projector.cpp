@@ -1,0 +1,46 @@
+#include "partgrasp/engine/projector.hpp"
+
+#include <cmath>
+#include <string>
+
+#include "partgrasp/engine/error.hpp"
+#include "projector_backends.hpp"
+
+namespace partgrasp {
+
+std::unique_ptr<Projector> make_projector(std::string_view name) {
+  if (name == "cpu") return detail::make_cpu_projector();
+  if (name == "embree") return detail::make_embree_projector();
+  if (name == "egl") return detail::make_egl_projector();
+  throw InvalidInput("projector '" + std::string(name) + "': unknown, expected cpu, embree or egl");
+}
+
+std::vector<std::string> projector_names() { return {"cpu", "embree", "egl"}; }
+
+bool surfel_culled(const Eigen::Vector3f& p_C, const Eigen::Vector3f& n_C,
+                   const ProjectOptions& options) {
+  if (!(p_C.z() > 0.f)) return true;  // behind the camera (or on its plane)
+  if (p_C.z() < options.near_clip || p_C.z() > options.far_clip) return true;  // Q4 clips
+  if (!n_C.allFinite()) return true;
+  // spec §1.5 step 1, clean form (Q4): normalised dot product of normal and viewing ray.
+  const float cos_view = n_C.dot(p_C) / (n_C.norm() * p_C.norm());
+  if (options.back_face_culling) return -cos_view <= 0.01f;
+  return std::fabs(cos_view) <= 0.01f;
+}
+
+std::pair<int, int> common_image_size(std::span<const Camera> cameras) {
+  if (cameras.empty()) return {0, 0};
+  const int w = cameras[0].K.width, h = cameras[0].K.height;
+  if (w <= 0 || h <= 0)
+    throw InvalidInput("camera 0: image size " + std::to_string(w) + "x" + std::to_string(h) +
+                       ", expected positive");
+  for (std::size_t i = 1; i < cameras.size(); ++i)
+    if (cameras[i].K.width != w || cameras[i].K.height != h)
+      throw InvalidInput("camera " + std::to_string(i) + ": image size " +
+                         std::to_string(cameras[i].K.width) + "x" +
+                         std::to_string(cameras[i].K.height) + ", expected " + std::to_string(w) +
+                         "x" + std::to_string(h) + " like camera 0");
+  return {w, h};
+}
+
+}  // namespace partgrasp

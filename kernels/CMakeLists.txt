@@ -1,0 +1,7 @@
+partgrasp_layer_sources(kernel_sources ${CMAKE_CURRENT_SOURCE_DIR}/src)
+add_library(partgrasp_kernels ${kernel_sources})
+add_library(partgrasp::kernels ALIAS partgrasp_kernels)
+set_target_properties(partgrasp_kernels PROPERTIES EXPORT_NAME kernels OUTPUT_NAME partgrasp_kernels)
+target_include_directories(partgrasp_kernels PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+target_link_libraries(partgrasp_kernels PUBLIC TBB::tbb PRIVATE partgrasp_flags)

@@ -1,0 +1,26 @@
+include(GoogleTest)
+
+# Where the optional real data lives (the PSB copy in ../shared); tests skip, saying so,
+# when it is absent. Override with -DPARTGRASP_SHARED_DIR=... or the env var of the same name.
+set(PARTGRASP_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH "Optional shared data folder")
+
+add_library(partgrasp_test_support STATIC support/test_support.cpp)
+target_include_directories(partgrasp_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(partgrasp_test_support PUBLIC partgrasp::engine GTest::gtest PRIVATE partgrasp_flags)
+target_compile_definitions(partgrasp_test_support PRIVATE
+  PARTGRASP_SHARED_DIR="${PARTGRASP_SHARED_DIR}"
+  PARTGRASP_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+
+# One test program per file: tests/<layer>/<name>_test.cpp -> <layer>_<name>_test.
+foreach(layer kernels engine pipeline)
+  file(GLOB _tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/*_test.cpp)
+  foreach(_src IN LISTS _tests)
+    get_filename_component(_name ${_src} NAME_WE)
+    set(_exe ${layer}_${_name})
+    add_executable(${_exe} ${_src})
+    target_link_libraries(${_exe} PRIVATE partgrasp::${layer} partgrasp_test_support
+      GTest::gtest_main partgrasp_flags)
+    gtest_discover_tests(${_exe} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${layer})
+  endforeach()
+endforeach()
+

@@ -1,0 +1,3 @@
+#include <gtest/gtest.h>
+#include "partgrasp/engine/camera.hpp"
+TEST(Camera, Placeholder) { SUCCEED(); }

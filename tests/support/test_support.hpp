@@ -1,0 +1,40 @@
+// Helpers shared by the test programs: where optional data lives, temporary folders.
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+
+namespace partgrasp::test {
+
+// ../shared/data/psb when it is present (or $PARTGRASP_SHARED_DIR/data/psb), else nullopt.
+std::optional<std::filesystem::path> psb_dir();
+// ../shared/data/bish-vectors when present.
+std::optional<std::filesystem::path> bish_vectors_dir();
+// tests/data in the source tree.
+std::filesystem::path test_data_dir();
+
+// A fresh empty folder under the system temp dir, removed when the object dies.
+class TempDir {
+ public:
+  explicit TempDir(const std::string& tag = "partgrasp-test");
+  ~TempDir();
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const std::filesystem::path& path() const { return path_; }
+  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+// Writes `text` to `path` as is (bytes).
+void write_text(const std::filesystem::path& path, const std::string& text);
+
+}  // namespace partgrasp::test
+
+// Skips the current test, saying why, when the PSB copy is absent.
+#define PARTGRASP_REQUIRE_PSB(var)                                                  \
+  const auto var##_opt = ::partgrasp::test::psb_dir();                             \
+  if (!var##_opt) GTEST_SKIP() << "../shared/data/psb not present: PSB test skipped"; \
+  const std::filesystem::path var = *var##_opt
