@@ -1,2 +1,64 @@
+// Projection throughput: 40 views (the reference grid) at 256 x 256, per backend, for clouds of
+// 10k and 50k surfels (architecture.md §10 budget for "cpu": <= 10 ms / <= 30 ms on 2 cores).
+//
+//   build/bench/bench_projection --benchmark_min_time=2
+//   build/bench/bench_projection --benchmark_format=json > projection.json
+#include <cmath>
+#include <numbers>
+
 #include <benchmark/benchmark.h>
+
+#include "partgrasp/engine/error.hpp"
+#include "partgrasp/engine/projector.hpp"
+#include "partgrasp/engine/threads.hpp"
+#include "partgrasp/engine/view_set.hpp"
+
+namespace {
+
+using namespace partgrasp;
+
+// n surfels on a sphere of radius 0.5 m (Fibonacci points) with radii that make the discs
+// overlap (1.5 x the mean spacing), like a densely sampled object surface.
+SurfelCloud make_sphere(int n) {
+  SurfelCloud c;
+  c.reserve(n);
+  const double golden = std::numbers::pi * (3.0 - std::sqrt(5.0));
+  const float radius = 3.f * 0.5f / std::sqrt(float(n));
+  for (int k = 0; k < n; ++k) {
+    const double z = 1.0 - (2.0 * k + 1.0) / n, s = std::sqrt(1.0 - z * z), phi = k * golden;
+    const Eigen::Vector3f d(float(s * std::cos(phi)), float(s * std::sin(phi)), float(z));
+    c.push_back(0.5f * d, d, radius);
+  }
+  return c;
+}
+
+void BM_Project40Views(benchmark::State& state, const char* backend) {
+  std::unique_ptr<Projector> projector;
+  try {
+    projector = make_projector(backend);
+  } catch (const Unavailable& e) {
+    state.SkipWithError(e.what());
+    return;
+  }
+  const SurfelCloud cloud = make_sphere(int(state.range(0)));
+  const Intrinsics K = Intrinsics::square(256);
+  const auto views = make_views("grid", K, frame_cloud(cloud, K, CentreMode::paper));
+  std::int64_t covered = 0;
+  for (auto _ : state) {
+    ImageBatch batch = projector->project(cloud, views);
+    covered = count_foreground(batch.mask_view(0));
+    benchmark::DoNotOptimize(batch.index.data());
+  }
+  state.counters["surfels"] = double(cloud.size());
+  state.counters["views"] = double(views.size());
+  state.counters["threads"] = thread_count();
+  state.counters["view0_pixels"] = double(covered);
+}
+
+BENCHMARK_CAPTURE(BM_Project40Views, cpu, "cpu")->Arg(10000)->Arg(50000)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_Project40Views, embree, "embree")->Arg(10000)->Arg(50000)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_Project40Views, egl, "egl")->Arg(10000)->Arg(50000)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+
 BENCHMARK_MAIN();

@@ -88,7 +88,7 @@ int parse_int(std::string_view s, std::string_view spec) {
   const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
   if (ec != std::errc() || ptr != s.data() + s.size())
     throw InvalidInput("views '" + std::string(spec) + "': '" + std::string(s) +
-                       "' is not an integer");
+                       "' is not an integer, expected grid, grid:STEP_Y,STEP_Z or sphere:K");
   return v;
 }
 }  // namespace

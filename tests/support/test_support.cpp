@@ -3,6 +3,7 @@
 #include <atomic>
 #include <cstdlib>
 #include <fstream>
+#include <cmath>
 #include <random>
 
 #include <unistd.h>
@@ -45,6 +46,56 @@ TempDir::~TempDir() {
 void write_text(const fs::path& path, const std::string& text) {
   std::ofstream out(path, std::ios::binary);
   out << text;
+}
+
+}  // namespace partgrasp::test
+
+namespace partgrasp::test {
+
+SurfelCloud sphere_cloud(int n, float sphere_radius, float surfel_radius,
+                         const Eigen::Vector3f& centre) {
+  SurfelCloud c;
+  c.reserve(n);
+  const double golden = M_PI * (3.0 - std::sqrt(5.0));
+  for (int k = 0; k < n; ++k) {
+    const double z = 1.0 - (2.0 * k + 1.0) / n, s = std::sqrt(1.0 - z * z), phi = k * golden;
+    const Eigen::Vector3f d(float(s * std::cos(phi)), float(s * std::sin(phi)), float(z));
+    c.push_back(centre + sphere_radius * d, d.normalized(), surfel_radius);
+  }
+  return c;
+}
+
+namespace {
+// splitmix64: a fixed generator whose output is the same everywhere.
+struct SplitMix {
+  std::uint64_t s;
+  std::uint64_t next() {
+    std::uint64_t z = (s += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+  }
+  float uniform() { return float(next() >> 40) / float(1u << 24); }  // [0, 1)
+};
+}  // namespace
+
+SurfelCloud random_cloud(int n, std::uint64_t seed, float r_min, float r_max, int labels) {
+  SplitMix rng{seed};
+  SurfelCloud c;
+  c.reserve(n);
+  for (int i = 0; i < labels; ++i) c.label_set.add("part" + std::to_string(i));
+  std::vector<std::int32_t> label_values;
+  for (int i = 0; i < n; ++i) {
+    Eigen::Vector3f p(2 * rng.uniform() - 1, 2 * rng.uniform() - 1, 2 * rng.uniform() - 1);
+    Eigen::Vector3f nrm;
+    do {
+      nrm = {2 * rng.uniform() - 1, 2 * rng.uniform() - 1, 2 * rng.uniform() - 1};
+    } while (nrm.norm() < 0.1f || nrm.norm() > 1.f);
+    c.push_back(p, nrm.normalized(), r_min + (r_max - r_min) * rng.uniform());
+    if (labels > 0) label_values.push_back(int(rng.next() % labels));
+  }
+  c.labels = std::move(label_values);
+  return c;
 }
 
 }  // namespace partgrasp::test

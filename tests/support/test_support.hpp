@@ -38,3 +38,16 @@ void write_text(const std::filesystem::path& path, const std::string& text);
   const auto var##_opt = ::partgrasp::test::psb_dir();                             \
   if (!var##_opt) GTEST_SKIP() << "../shared/data/psb not present: PSB test skipped"; \
   const std::filesystem::path var = *var##_opt
+
+#include "partgrasp/engine/surfel_cloud.hpp"
+
+namespace partgrasp::test {
+
+// n surfels on a sphere (Fibonacci points), outward normals, radius `surfel_radius`.
+SurfelCloud sphere_cloud(int n, float sphere_radius, float surfel_radius,
+                         const Eigen::Vector3f& centre = Eigen::Vector3f::Zero());
+// n surfels uniform in [-1, 1]^3 with random unit normals and radii in [r_min, r_max];
+// labels 0..labels-1 (none if labels == 0). Fixed PRNG: identical on every platform.
+SurfelCloud random_cloud(int n, std::uint64_t seed, float r_min, float r_max, int labels = 0);
+
+}  // namespace partgrasp::test

@@ -1,0 +1,203 @@
+// The CPU splatter against the definition of spec §1.5, analytic cases, thread counts, and a
+// golden image.
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include <gtest/gtest.h>
+
+#include "partgrasp/engine/error.hpp"
+#include "partgrasp/engine/projector.hpp"
+#include "partgrasp/engine/threads.hpp"
+#include "partgrasp/engine/view_set.hpp"
+#include "test_support.hpp"
+
+namespace partgrasp {
+namespace {
+
+// Spec §1.5 written per pixel: every surfel is tested against every pixel centre.
+ImageBatch brute_force_project(const SurfelCloud& cloud, std::span<const Camera> cams,
+                               const ProjectOptions& opt) {
+  const int w = cams[0].K.width, h = cams[0].K.height;
+  ImageBatch out(int(cams.size()), w, h, cloud.has_labels());
+  for (std::size_t v = 0; v < cams.size(); ++v) {
+    const Camera& cam = cams[v];
+    const Eigen::Isometry3f X_CW = cam.X_CW();
+    for (int row = 0; row < h; ++row) {
+      for (int col = 0; col < w; ++col) {
+        float best = std::numeric_limits<float>::infinity();
+        int best_j = -1;
+        for (std::size_t j = 0; j < cloud.size(); ++j) {
+          const Eigen::Vector3f p = X_CW.linear() * cloud.position(j) + X_CW.translation();
+          const Eigen::Vector3f n = X_CW.linear() * cloud.normal(j);
+          if (surfel_culled(p, n, opt)) continue;
+          const float r = cloud.radii[j] * opt.radius_scale;
+          // Step 2: the pixel centre lies in the square of side 2 r f / z.
+          const float u0 = cam.K.fx * p.x() / p.z() + cam.K.cx;
+          const float v0 = cam.K.fy * p.y() / p.z() + cam.K.cy;
+          const float hx = r * cam.K.fx / p.z(), hy = r * cam.K.fy / p.z();
+          if (std::fabs(col + 0.5f - u0) > hx || std::fabs(row + 0.5f - v0) > hy) continue;
+          // Step 3: the pixel ray meets the disc, not at a grazing angle.
+          const Eigen::Vector3f l = cam.pixel_ray_C(row, col);
+          if (std::fabs(l.normalized().dot(n.normalized())) < 0.05f) continue;
+          const float t = p.dot(n) / l.dot(n);
+          if (t <= 0 || (t * l - p).squaredNorm() > r * r) continue;
+          // Step 4: nearest depth; equal depths keep the lower index.
+          if (t < best) best = t, best_j = int(j);
+        }
+        if (best_j < 0) continue;
+        const std::size_t px = v * out.pixels_per_view() + std::size_t(row) * w + col;
+        out.mask[px] = 1;
+        out.index[px] = best_j;
+        out.depth[px] = best;
+        if (cloud.has_labels()) out.label[px] = std::int16_t(cloud.labels[best_j]);
+      }
+    }
+  }
+  return out;
+}
+
+std::vector<Camera> grid_for(const SurfelCloud& cloud, int size) {
+  const Intrinsics K = Intrinsics::square(size);
+  return make_views("grid", K, frame_cloud(cloud, K, CentreMode::paper));
+}
+
+TEST(CpuProjector, MatchesBruteForceDefinitionOnRandomClouds) {
+  const auto cpu = make_projector("cpu");
+  for (std::uint64_t seed : {1u, 2u, 3u}) {
+    const SurfelCloud cloud = test::random_cloud(150, seed, 0.03f, 0.15f, 3);
+    const auto cams = grid_for(cloud, 48);
+    for (bool cull : {false, true}) {
+      ProjectOptions opt;
+      opt.back_face_culling = cull;
+      const ImageBatch got = cpu->project(cloud, cams, opt);
+      const ImageBatch want = brute_force_project(cloud, cams, opt);
+      std::size_t differ = 0, fg = 0;
+      for (std::size_t i = 0; i < got.index.size(); ++i) {
+        fg += want.mask[i];
+        if (got.index[i] != want.index[i]) {
+          ++differ;
+          continue;
+        }
+        EXPECT_EQ(got.mask[i], want.mask[i]);
+        EXPECT_EQ(got.label[i], want.label[i]);
+        if (want.mask[i]) {
+          EXPECT_NEAR(got.depth[i], want.depth[i], 1e-5f * want.depth[i]);
+        }
+      }
+      // Only float rounding exactly on a footprint edge may differ.
+      EXPECT_GT(fg, 1000u);
+      EXPECT_LE(differ, 2u) << "seed " << seed << " cull " << cull;
+    }
+  }
+}
+
+TEST(CpuProjector, FrontoParallelDiscCoversItsAnalyticArea) {
+  // A disc of radius 0.1 m at 2 m facing the camera: radius 0.1 * 256 / 2 = 12.8 px.
+  SurfelCloud cloud;
+  cloud.push_back({0, 0, 0}, {0, 0, -1}, 0.1f);
+  const Camera cam = look_at(Intrinsics::square(256), {0, 0, -2}, {0, 0, 0}, Eigen::Vector3f::UnitY());
+  const ImageBatch img = make_projector("cpu")->project(cloud, std::span(&cam, 1));
+  const double area = double(count_foreground(img.mask_view(0)));
+  EXPECT_NEAR(area, M_PI * 12.8 * 12.8, 0.03 * M_PI * 12.8 * 12.8);
+  // The centre pixel sees the disc at depth 2 (the ray through it is nearly the axis).
+  EXPECT_EQ(img.index[128 * 256 + 128], 0);
+  EXPECT_NEAR(img.depth[128 * 256 + 128], 2.f, 1e-5f);
+  EXPECT_EQ(img.index[0], ImageBatch::kEmptyIndex);
+  EXPECT_TRUE(std::isinf(img.depth[0]));
+}
+
+TEST(CpuProjector, NearerSurfelWinsAndEqualDepthGoesToLowerIndex) {
+  SurfelCloud cloud;
+  cloud.push_back({0, 0, 0.5f}, {0, 0, -1}, 0.1f);   // farther
+  cloud.push_back({0, 0, 0}, {0, 0, -1}, 0.05f);     // nearer, smaller
+  cloud.push_back({0, 0, 0}, {0, 0, -1}, 0.05f);     // same depth as 1: loses the tie
+  const Camera cam = look_at(Intrinsics::square(64), {0, 0, -2}, {0, 0, 0}, Eigen::Vector3f::UnitY());
+  const ImageBatch img = make_projector("cpu")->project(cloud, std::span(&cam, 1));
+  EXPECT_EQ(img.index[32 * 64 + 32], 1);
+  int seen0 = 0, seen2 = 0;
+  for (int v : img.index) seen0 += v == 0, seen2 += v == 2;
+  EXPECT_GT(seen0, 0);  // the farther, bigger disc shows around the nearer one
+  EXPECT_EQ(seen2, 0);
+}
+
+TEST(CpuProjector, CullingRemovesBackFacesAndEdgeOnDiscs) {
+  SurfelCloud cloud;
+  cloud.push_back({0, 0, 0}, {0, 0, 1}, 0.1f);  // faces away from a camera at z = -2
+  const Camera cam = look_at(Intrinsics::square(64), {0, 0, -2}, {0, 0, 0}, Eigen::Vector3f::UnitY());
+  const auto cpu = make_projector("cpu");
+  EXPECT_GT(count_foreground(cpu->project(cloud, std::span(&cam, 1)).mask_view(0)), 0);
+  ProjectOptions cull;
+  cull.back_face_culling = true;
+  EXPECT_EQ(count_foreground(cpu->project(cloud, std::span(&cam, 1), cull).mask_view(0)), 0);
+  SurfelCloud edge_on;
+  edge_on.push_back({0, 0, 0}, {1, 0, 0}, 0.1f);
+  EXPECT_EQ(count_foreground(cpu->project(edge_on, std::span(&cam, 1)).mask_view(0)), 0);
+  ProjectOptions clip;
+  clip.near_clip = 2.5f;  // the reference's absolute near clip (Q4)
+  EXPECT_EQ(count_foreground(cpu->project(cloud, std::span(&cam, 1), clip).mask_view(0)), 0);
+}
+
+TEST(CpuProjector, ResultIsIdenticalOnAnyThreadCount) {
+  const SurfelCloud cloud = test::sphere_cloud(5000, 0.5f, 0.02f);
+  const auto cams = grid_for(cloud, 128);
+  const auto cpu = make_projector("cpu");
+  set_thread_count(1);
+  const ImageBatch one = cpu->project(cloud, cams);
+  const ImageBatch one_view = cpu->project(cloud, std::span(cams).first(1));
+  set_thread_count(0);
+  const ImageBatch all = cpu->project(cloud, cams);
+  set_thread_count(8);  // more threads than cores: bands within the single view
+  const ImageBatch many_view = cpu->project(cloud, std::span(cams).first(1));
+  set_thread_count(0);
+  EXPECT_EQ(one.index, all.index);
+  EXPECT_EQ(one.depth, all.depth);
+  EXPECT_EQ(one_view.index, many_view.index);
+  EXPECT_EQ(one_view.depth, many_view.depth);
+}
+
+TEST(CpuProjector, RejectsInvalidCloudsAndMixedImageSizes) {
+  const auto cpu = make_projector("cpu");
+  SurfelCloud bad = test::sphere_cloud(10, 1.f, 0.1f);
+  bad.radii[7] = -0.5f;
+  auto cams = grid_for(test::sphere_cloud(10, 1.f, 0.1f), 32);
+  try {
+    cpu->project(bad, cams);
+    FAIL() << "accepted a negative radius";
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("surfel 7"), std::string::npos) << e.what();
+  }
+  cams[3].K = Intrinsics::square(64);
+  EXPECT_THROW(cpu->project(test::sphere_cloud(10, 1.f, 0.1f), cams), InvalidInput);
+  EXPECT_THROW(make_projector("vulkan"), InvalidInput);
+}
+
+// A golden index image of a small fixed cloud: any change to the splatting rule shows here.
+// Regenerate (after checking the change is intended) with PARTGRASP_UPDATE_GOLDEN=1.
+TEST(CpuProjector, GoldenImageOfSmallFixedCloud) {
+  const SurfelCloud cloud = test::random_cloud(40, 7, 0.1f, 0.3f);
+  Intrinsics K;
+  K.width = 40, K.height = 30, K.fx = K.fy = 36.f, K.cx = 20.f, K.cy = 15.f;
+  const Camera cam = look_at(K, {0.3f, -3.f, 0.8f}, {0, 0, 0});
+  const ImageBatch img = make_projector("cpu")->project(cloud, std::span(&cam, 1));
+  std::ostringstream text;
+  for (int r = 0; r < K.height; ++r) {
+    for (int c = 0; c < K.width; ++c) text << (c ? " " : "") << img.index[r * K.width + c];
+    text << "\n";
+  }
+  const auto path = test::test_data_dir() / "golden" / "cpu_splat_40x30.txt";
+  if (const char* u = std::getenv("PARTGRASP_UPDATE_GOLDEN"); u && std::string(u) == "1") {
+    test::write_text(path, text.str());
+    GTEST_SKIP() << "golden image rewritten: " << path;
+  }
+  std::ifstream in(path);
+  ASSERT_TRUE(in) << "missing " << path;
+  std::stringstream want;
+  want << in.rdbuf();
+  EXPECT_EQ(text.str(), want.str());
+}
+
+}  // namespace
+}  // namespace partgrasp
