@@ -40,12 +40,14 @@ void BM_Project40Views(benchmark::State& state, const char* backend) {
     state.SkipWithError(e.what());
     return;
   }
+  set_thread_count(int(state.range(1)));
   const SurfelCloud cloud = make_sphere(int(state.range(0)));
   const Intrinsics K = Intrinsics::square(256);
   const auto views = make_views("grid", K, frame_cloud(cloud, K, CentreMode::paper));
   std::int64_t covered = 0;
+  ImageBatch batch;
   for (auto _ : state) {
-    ImageBatch batch = projector->project(cloud, views);
+    projector->project_into(cloud, views, {}, batch);
     covered = count_foreground(batch.mask_view(0));
     benchmark::DoNotOptimize(batch.index.data());
   }
@@ -55,9 +57,9 @@ void BM_Project40Views(benchmark::State& state, const char* backend) {
   state.counters["view0_pixels"] = double(covered);
 }
 
-BENCHMARK_CAPTURE(BM_Project40Views, cpu, "cpu")->Arg(10000)->Arg(50000)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_Project40Views, embree, "embree")->Arg(10000)->Arg(50000)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_Project40Views, egl, "egl")->Arg(10000)->Arg(50000)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_Project40Views, cpu, "cpu")->ArgsProduct({{10000, 50000}, {1, 2}})->ArgNames({"surfels", "threads"})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_Project40Views, embree, "embree")->ArgsProduct({{10000, 50000}, {1, 2}})->ArgNames({"surfels", "threads"})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_Project40Views, egl, "egl")->ArgsProduct({{10000, 50000}, {1, 2}})->ArgNames({"surfels", "threads"})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 

@@ -18,3 +18,5 @@ if(PARTGRASP_WITH_EGL)
   target_link_libraries(partgrasp_engine PRIVATE OpenGL::EGL OpenGL::OpenGL)
   target_compile_definitions(partgrasp_engine PRIVATE PARTGRASP_HAVE_EGL=1)
 endif()
+# Lets the footprint loop use packed square roots (sqrt never sets errno we would read).
+set_source_files_properties(src/projector_cpu.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno")

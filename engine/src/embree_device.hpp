@@ -90,6 +90,11 @@ struct SceneRelease {
 };
 using SceneHandle = std::unique_ptr<RTCSceneTy, SceneRelease>;
 
+struct GeometryRelease {
+  void operator()(RTCGeometry geometry) const { rtcReleaseGeometry(geometry); }
+};
+using GeometryHandle = std::unique_ptr<RTCGeometryTy, GeometryRelease>;
+
 // A half-open pixel rectangle [row0, row1) x [col0, col1).
 struct PixelRect {
   int row0 = 0, row1 = 0, col0 = 0, col1 = 0;
@@ -134,7 +139,8 @@ inline int tiles_across(int pixels) { return (pixels + kTileSide - 1) / kTileSid
 
 // Casts one ray per pixel centre of `rect` from the camera centre in packets of 16 and calls
 // on_hit(row, col, t, geomID, primID) for each pixel whose ray hit. The direction is
-// R_WC (lx, ly, 1), not normalised, so t is the camera-space depth z of the hit.
+// R_WC (lx, ly, 1), not normalised, so t is the camera-space depth z of the hit; the ray id is
+// the pixel's index row * width + col, so intersection filters know the pixel.
 template <class OnHit>
 void trace_pixels(RTCScene scene, RTCIntersectContext* context, const Camera& cam,
                   const PixelRect& rect, OnHit&& on_hit) {
@@ -143,7 +149,7 @@ void trace_pixels(RTCScene scene, RTCIntersectContext* context, const Camera& ca
   const float inv_fx = 1.f / cam.K.fx, inv_fy = 1.f / cam.K.fy;
   constexpr int kLanes = kPacketSide * kPacketSide;
   RTCRayHit16 rh;  // RTC_ALIGN(64) by declaration
-  int valid[kLanes];
+  alignas(64) int valid[kLanes];  // Embree wants the mask aligned like the packet
   for (int r0 = rect.row0; r0 < rect.row1; r0 += kPacketSide) {
     for (int c0 = rect.col0; c0 < rect.col1; c0 += kPacketSide) {
       for (int k = 0; k < kLanes; ++k) {
@@ -157,7 +163,7 @@ void trace_pixels(RTCScene scene, RTCIntersectContext* context, const Camera& ca
         rh.ray.tfar[k] = std::numeric_limits<float>::infinity();
         rh.ray.time[k] = 0.f;
         rh.ray.mask[k] = 0xFFFFFFFFu;
-        rh.ray.id[k] = unsigned(k);
+        rh.ray.id[k] = unsigned(row * cam.K.width + col);  // the pixel, for filters
         rh.ray.flags[k] = 0;
         rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
         rh.hit.primID[k] = RTC_INVALID_GEOMETRY_ID;

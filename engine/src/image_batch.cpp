@@ -4,12 +4,21 @@
 
 namespace partgrasp {
 
-ImageBatch::ImageBatch(int v, int w, int h, bool with_labels) : views(v), width(w), height(h) {
+ImageBatch::ImageBatch(int v, int w, int h, bool with_labels) {
+  reset(v, w, h, with_labels);
+}
+
+void ImageBatch::reset(int v, int w, int h, bool with_labels) {
+  views = v, width = w, height = h;
   const std::size_t n = std::size_t(v) * w * h;
   mask.assign(n, 0);
   index.assign(n, kEmptyIndex);
   depth.assign(n, std::numeric_limits<float>::infinity());
-  if (with_labels) label.assign(n, kNoLabel);
+  if (with_labels) {
+    label.assign(n, kNoLabel);
+  } else {
+    label.clear();
+  }
 }
 
 }  // namespace partgrasp

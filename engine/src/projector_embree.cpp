@@ -1,6 +1,269 @@
-// Placeholder until the Embree backend lands (being written now).
-#include "projector_backends.hpp"
+// Embree backend: one ray per pixel centre against oriented discs (spec §1.5), in packets of
+// 4 x 4 rays, parallel over (view, 16 x 16 tile) with oneTBB.
+//
+// It makes the images of the CPU splatter (projector_cpu.cpp) by ray casting instead of
+// splatting:
+//   - steps 1 and 2 depend on the view, the BVH does not: one scene serves all views of a call
+//     and an intersection filter rejects hits on the surfels culled in the current view (one
+//     bit per surfel and view, computed up front with surfel_culled) and hits on pixels outside
+//     the surfel's square footprint (a disc seen obliquely off-axis can reach beyond it);
+//   - step 3's grazing rejection (|l.n| < 0.05 |l| |n|) is the same filter's next test. A
+//     rejected hit lets the ray go on to the next disc, as the z-buffer would;
+//   - step 3's coverage test and step 4's z-buffer are Embree's disc test and closest hit. The
+//     ray direction is R_WC (lx, ly, 1), not normalised, so the hit distance t is the depth q_z.
+// Equal depths may resolve to either surfel (the CPU keeps the lower index); the backends agree
+// to >= 95 % of the index plane (tests/engine/projector_embree_test.cpp).
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "embree_device.hpp"
 #include "partgrasp/engine/error.hpp"
+#include "projector_backends.hpp"
+
 namespace partgrasp::detail {
-std::unique_ptr<Projector> make_embree_projector() { throw Unavailable("embree: not built yet"); }
+namespace {
+
+// The reference's grazing-ray rejection (spec §1.5 step 3), as in projector_cpu.cpp.
+constexpr float kMinRayCos = 0.05f;
+
+// Surfels per task of the culling pass: a multiple of 64 so tasks own whole mask words.
+constexpr std::size_t kCullChunk = 2048;
+
+// What the intersection filter needs about the view being traced. Embree hands the filter the
+// context pointer given to rtcIntersect16, so the view's data rides behind it.
+struct ViewContext {
+  RTCIntersectContext embree;   // must stay the first member
+  const std::uint64_t* culled;  // bit j of word j / 64: surfel j is culled in this view
+  const float* positions;       // the cloud's, 3 per surfel, world frame
+  const float* radii;
+  float radius_scale;
+  Eigen::Matrix3f R_CW;
+  Eigen::Vector3f t_CW;
+  float fx, fy, cx, cy;
+  int width;  // ray ids are pixel indices row * width + col
+};
+
+// Rejects a candidate hit of ray i on surfel j unless the CPU backend would let surfel j cover
+// that pixel: j is not culled (step 1), the pixel lies in j's square footprint (step 2, the
+// CPU's integer bounds recomputed exactly) and the ray is not grazing (step 3).
+void reject_like_the_splatter(const RTCFilterFunctionNArguments* args) {
+  const auto* view = reinterpret_cast<const ViewContext*>(args->context);
+  const unsigned n = args->N;
+  for (unsigned i = 0; i < n; ++i) {
+    if (args->valid[i] == 0) continue;
+    const unsigned j = RTCHitN_primID(args->hit, n, i);
+    if ((view->culled[j / 64] >> (j % 64)) & 1u) {
+      args->valid[i] = 0;
+      continue;
+    }
+    const float dx = RTCRayN_dir_x(args->ray, n, i), dy = RTCRayN_dir_y(args->ray, n, i),
+                dz = RTCRayN_dir_z(args->ray, n, i);
+    const float nx = RTCHitN_Ng_x(args->hit, n, i), ny = RTCHitN_Ng_y(args->hit, n, i),
+                nz = RTCHitN_Ng_z(args->hit, n, i);
+    const float dn = dx * nx + dy * ny + dz * nz;
+    const float d_len = std::sqrt(dx * dx + dy * dy + dz * dz);
+    const float n_len = std::sqrt(nx * nx + ny * ny + nz * nz);
+    if (std::fabs(dn) < kMinRayCos * d_len * n_len) {
+      args->valid[i] = 0;
+      continue;
+    }
+    const unsigned pixel = RTCRayN_id(args->ray, n, i);
+    const float row = float(pixel / unsigned(view->width)),
+                col = float(pixel % unsigned(view->width));
+    const Eigen::Vector3f p =
+        view->R_CW * Eigen::Map<const Eigen::Vector3f>(view->positions + 3 * std::size_t(j)) +
+        view->t_CW;
+    const float r = view->radii[j] * view->radius_scale;
+    const float inv_z = 1.f / p.z();
+    const float u0 = view->fx * p.x() * inv_z + view->cx, v0 = view->fy * p.y() * inv_z + view->cy;
+    const float hx = r * view->fx * inv_z, hy = r * view->fy * inv_z;
+    if (col < std::ceil(u0 - hx - 0.5f) || col > std::floor(u0 + hx - 0.5f) ||
+        row < std::ceil(v0 - hy - 0.5f) || row > std::floor(v0 + hy - 0.5f))
+      args->valid[i] = 0;
+  }
+}
+
+// Per view: which surfels step 1 culls, and the union of the kept surfels' step-2 footprints.
+// Rays outside that union cannot be covered in the CPU backend, so they are not cast.
+struct ViewCulling {
+  std::vector<std::uint64_t> culled;
+  PixelRect footprint;
+};
+
+class EmbreeProjector final : public Projector {
+ public:
+  EmbreeProjector() : device_("embree projector") {
+    device_.require(RTC_DEVICE_PROPERTY_POINT_GEOMETRY_SUPPORTED, "point (disc) geometry");
+    device_.require(RTC_DEVICE_PROPERTY_FILTER_FUNCTION_SUPPORTED, "filter functions");
+  }
+
+  std::string_view name() const override { return "embree"; }
+
+  ImageBatch project(const SurfelCloud& cloud, std::span<const Camera> cameras,
+                     const ProjectOptions& options) const override {
+    validate(cloud);
+    if (!std::isfinite(options.radius_scale) || !(options.radius_scale > 0.f))
+      throw InvalidInput("embree projector: radius_scale " + std::to_string(options.radius_scale) +
+                         ", expected a finite number > 0");
+    const auto [w, h] = common_image_size(cameras);
+    const int V = static_cast<int>(cameras.size());
+    ImageBatch out(V, w, h, cloud.has_labels());
+    if (V == 0 || cloud.empty()) return out;
+
+    const SceneHandle scene = build_scene(cloud, options.radius_scale);
+    const std::vector<ViewCulling> culling = cull_views(cloud, cameras, options);
+
+    const int tiles_x = tiles_across(w), tiles_y = tiles_across(h);
+    const int tiles = tiles_x * tiles_y;
+    const std::size_t pixels = out.pixels_per_view();
+    tbb::parallel_for(tbb::blocked_range<int>(0, V * tiles), [&](const tbb::blocked_range<int>& r) {
+      for (int task = r.begin(); task != r.end(); ++task) {
+        const int v = task / tiles, tile = task % tiles;
+        const int ty = tile / tiles_x, tx = tile % tiles_x;
+        const PixelRect rect = PixelRect{ty * kTileSide, std::min(h, (ty + 1) * kTileSide),
+                                         tx * kTileSide, std::min(w, (tx + 1) * kTileSide)}
+                                   .intersect(culling[v].footprint);
+        if (rect.empty()) continue;
+        const Camera& cam = cameras[v];
+        const Eigen::Isometry3f X_CW = cam.X_CW();
+        ViewContext context{{},
+                            culling[v].culled.data(),
+                            cloud.positions.data(),
+                            cloud.radii.data(),
+                            options.radius_scale,
+                            X_CW.linear(),
+                            X_CW.translation(),
+                            cam.K.fx,
+                            cam.K.fy,
+                            cam.K.cx,
+                            cam.K.cy,
+                            w};
+        rtcInitIntersectContext(&context.embree);
+        context.embree.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+
+        const std::size_t base = v * pixels;
+        trace_pixels(scene.get(), &context.embree, cam, rect,
+                     [&](int row, int col, float t, unsigned /*geometry*/, unsigned prim) {
+                       const std::size_t px = base + std::size_t(row) * w + col;
+                       out.mask[px] = 1;
+                       out.index[px] = static_cast<std::int32_t>(prim);
+                       out.depth[px] = t;  // = q_z: the direction has camera z = 1
+                       if (!out.label.empty())
+                         out.label[px] = static_cast<std::int16_t>(cloud.labels[prim]);
+                     });
+      }
+    });
+    return out;
+  }
+
+ private:
+  // One oriented disc per surfel, radius scaled; the BVH all views of this call share.
+  SceneHandle build_scene(const SurfelCloud& cloud, float radius_scale) const {
+    const RTCDevice device = device_.get();
+    SceneHandle scene(rtcNewScene(device));
+    if (!scene) device_.check("creating a scene");
+    // Rebuilt on every call and traced only 40 x 256^2 times: a fast build beats a tight tree.
+    rtcSetSceneBuildQuality(scene.get(), RTC_BUILD_QUALITY_MEDIUM);
+
+    GeometryHandle geometry(rtcNewGeometry(device, RTC_GEOMETRY_TYPE_ORIENTED_DISC_POINT));
+    if (!geometry) device_.check("creating the disc geometry");
+    const std::size_t n = cloud.size();
+    auto* discs = static_cast<float*>(rtcSetNewGeometryBuffer(
+        geometry.get(), RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4, 4 * sizeof(float), n));
+    auto* normals = static_cast<float*>(rtcSetNewGeometryBuffer(
+        geometry.get(), RTC_BUFFER_TYPE_NORMAL, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), n));
+    if (discs == nullptr || normals == nullptr) device_.check("allocating the disc buffers");
+    for (std::size_t j = 0; j < n; ++j) {
+      discs[4 * j + 0] = cloud.positions[3 * j + 0];
+      discs[4 * j + 1] = cloud.positions[3 * j + 1];
+      discs[4 * j + 2] = cloud.positions[3 * j + 2];
+      discs[4 * j + 3] = cloud.radii[j] * radius_scale;
+    }
+    std::copy(cloud.normals.begin(), cloud.normals.end(), normals);
+    rtcSetGeometryIntersectFilterFunction(geometry.get(), &reject_like_the_splatter);
+    rtcCommitGeometry(geometry.get());
+    rtcAttachGeometryByID(scene.get(), geometry.get(), 0);
+    rtcCommitScene(scene.get());
+    device_.check("building the disc BVH");
+    return scene;
+  }
+
+  // Step 1 and step 2's footprints for every view, parallel over (view, chunk of surfels).
+  // The arithmetic is the CPU backend's, so both cull exactly the same surfels.
+  static std::vector<ViewCulling> cull_views(const SurfelCloud& cloud,
+                                             std::span<const Camera> cameras,
+                                             const ProjectOptions& options) {
+    const int V = static_cast<int>(cameras.size());
+    const std::size_t n = cloud.size();
+    const std::size_t words = (n + 63) / 64;
+    const int chunks = static_cast<int>((n + kCullChunk - 1) / kCullChunk);
+    std::vector<ViewCulling> culling(V);
+    for (auto& c : culling) c.culled.assign(words, 0);
+    std::vector<PixelRect> chunk_footprints(std::size_t(V) * chunks);
+
+    tbb::parallel_for(
+        tbb::blocked_range<int>(0, V * chunks), [&](const tbb::blocked_range<int>& r) {
+          for (int task = r.begin(); task != r.end(); ++task) {
+            const int v = task / chunks, chunk = task % chunks;
+            const Camera& cam = cameras[v];
+            const Eigen::Isometry3f X_CW = cam.X_CW();
+            const Eigen::Matrix3f R_CW = X_CW.linear();
+            const Eigen::Vector3f t_CW = X_CW.translation();
+            const float fx = cam.K.fx, fy = cam.K.fy, cx = cam.K.cx, cy = cam.K.cy;
+            const float w = float(cam.K.width), h = float(cam.K.height);
+            std::uint64_t* culled = culling[v].culled.data();
+            float c_lo = w, c_hi = -1.f, r_lo = h, r_hi = -1.f;  // inclusive, empty to start
+            const std::size_t j0 = std::size_t(chunk) * kCullChunk;
+            const std::size_t j1 = std::min(n, j0 + kCullChunk);
+            for (std::size_t j = j0; j < j1; ++j) {
+              const Eigen::Vector3f p = R_CW * cloud.position(j) + t_CW;
+              const Eigen::Vector3f nrm = R_CW * cloud.normal(j);
+              if (surfel_culled(p, nrm, options)) {
+                culled[j / 64] |= std::uint64_t{1} << (j % 64);
+                continue;
+              }
+              const float r = cloud.radii[j] * options.radius_scale;
+              const float inv_z = 1.f / p.z();
+              const float u0 = fx * p.x() * inv_z + cx, v0 = fy * p.y() * inv_z + cy;
+              const float hx = r * fx * inv_z, hy = r * fy * inv_z;
+              c_lo = std::min(c_lo, std::ceil(u0 - hx - 0.5f));
+              c_hi = std::max(c_hi, std::floor(u0 + hx - 0.5f));
+              r_lo = std::min(r_lo, std::ceil(v0 - hy - 0.5f));
+              r_hi = std::max(r_hi, std::floor(v0 + hy - 0.5f));
+            }
+            // Clamp in float before converting: far-off footprints must not overflow an int.
+            auto clamp_to = [](float x, float size) { return int(std::clamp(x, 0.f, size)); };
+            chunk_footprints[task] = {clamp_to(r_lo, h), clamp_to(r_hi + 1.f, h), clamp_to(c_lo, w),
+                                      clamp_to(c_hi + 1.f, w)};
+          }
+        });
+
+    for (int v = 0; v < V; ++v) {
+      PixelRect u{cameras[v].K.height, 0, cameras[v].K.width, 0};  // empty
+      for (int chunk = 0; chunk < chunks; ++chunk) {
+        const PixelRect& f = chunk_footprints[std::size_t(v) * chunks + chunk];
+        if (f.empty()) continue;
+        u = {std::min(u.row0, f.row0), std::max(u.row1, f.row1), std::min(u.col0, f.col0),
+             std::max(u.col1, f.col1)};
+      }
+      culling[v].footprint = u;
+    }
+    return culling;
+  }
+
+  EmbreeDevice device_;
+};
+
+}  // namespace
+
+std::unique_ptr<Projector> make_embree_projector() {
+  return std::make_unique<EmbreeProjector>();
+}
+
 }  // namespace partgrasp::detail

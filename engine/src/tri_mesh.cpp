@@ -35,8 +35,10 @@ void check_label(std::string_view what, const char* element, std::size_t i, std:
   if (label >= -1 && (label_set.empty() || label < label_set.size())) return;
   std::ostringstream s;
   s << element << " " << i << ": label " << label << ", expected -1 or an index";
-  if (!label_set.empty()) s << " below " << label_set.size();
-  else s << " >= 0";
+  if (!label_set.empty())
+    s << " below " << label_set.size();
+  else
+    s << " >= 0";
   fail(what, s.str());
 }
 

@@ -24,6 +24,9 @@ struct ImageBatch {
 
   ImageBatch() = default;
   ImageBatch(int views, int width, int height, bool with_labels);
+  // Sets the size and clears every plane (mask 0, index -1, depth +inf, label -1), keeping the
+  // allocated storage when it is large enough.
+  void reset(int views, int width, int height, bool with_labels);
 
   std::size_t pixels_per_view() const { return std::size_t(width) * height; }
   MaskView mask_view(int v) const {

@@ -35,8 +35,8 @@ struct SurfelSamples {
 // stream (splitmix64 of seed and i), so the result is the same bytes on every thread count,
 // compiler and standard library. Throws InvalidInput for an invalid mesh, count == 0, a kappa
 // that is not finite and > 0, or a mesh of zero total area.
-SurfelSamples sample_surfels_with_faces(const TriMesh& mesh, std::size_t count,
-                                        std::uint64_t seed, float kappa = 1.5f);
+SurfelSamples sample_surfels_with_faces(const TriMesh& mesh, std::size_t count, std::uint64_t seed,
+                                        float kappa = 1.5f);
 // The same cloud without the face indices.
 SurfelCloud sample_surfels(const TriMesh& mesh, std::size_t count, std::uint64_t seed,
                            float kappa = 1.5f);

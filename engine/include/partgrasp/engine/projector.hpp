@@ -39,6 +39,12 @@ class Projector {
   // pass validate(); throws InvalidInput otherwise (checked once per call, not per surfel).
   virtual ImageBatch project(const SurfelCloud& cloud, std::span<const Camera> cameras,
                              const ProjectOptions& options = {}) const = 0;
+  // The same into caller-owned storage, so a loop over clouds does not allocate (and
+  // page-fault) a fresh batch each time. Backends that can reuse `out`'s buffers override it.
+  virtual void project_into(const SurfelCloud& cloud, std::span<const Camera> cameras,
+                            const ProjectOptions& options, ImageBatch& out) const {
+    out = project(cloud, cameras, options);
+  }
 };
 
 // "cpu", "embree" or "egl". Throws InvalidInput for an unknown name and Unavailable (with the
