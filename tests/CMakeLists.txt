@@ -24,3 +24,19 @@ foreach(layer kernels engine pipeline)
   endforeach()
 endforeach()
 
+# pcl_convert.hpp is the one engine header that exposes PCL types, so its test (like any user of
+# it) needs PCL's headers itself; the engine keeps PCL private.
+if(TARGET engine_pcl_convert_test)
+  target_include_directories(engine_pcl_convert_test SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+  target_compile_definitions(engine_pcl_convert_test PRIVATE ${PCL_DEFINITIONS})
+  target_link_libraries(engine_pcl_convert_test PRIVATE ${PCL_LIBRARIES})
+endif()
+
+# The CLI, run as a user would.
+add_test(NAME cli.render_builtin
+  COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:partgrasp> -DWORK=${CMAKE_CURRENT_BINARY_DIR}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/render_builtin.cmake)
+add_test(NAME cli.bad_input
+  COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:partgrasp> -DWORK=${CMAKE_CURRENT_BINARY_DIR}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_input.cmake)
+set_tests_properties(cli.render_builtin cli.bad_input PROPERTIES LABELS cli)

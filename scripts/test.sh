@@ -1,0 +1,8 @@
+#!/usr/bin/env bash
+# Every test, from a fresh Debian 12 machine: install, build, run the whole suite.
+# Tests that need ../shared/data (the PSB copy) skip, saying so, when it is absent.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh
+bash scripts/build.sh
+ctest --test-dir build --output-on-failure --parallel "$(nproc)" --timeout 900
