@@ -8,6 +8,12 @@
 
 namespace partgrasp::detail {
 
+// Depth tie tolerance (relative), shared by every backend. Discs of one surface meet a ray at
+// depths that differ only by float rounding, and each backend rounds differently; so a pixel
+// shows the lowest-index surfel among those whose hit depth is within this fraction of the
+// nearest hit depth (10 um at 1 m): coplanar overlapping surfels look the same on every backend.
+inline constexpr float kDepthTieTolerance = 1e-5f;
+
 std::unique_ptr<Projector> make_cpu_projector();
 std::unique_ptr<Projector> make_embree_projector();
 std::unique_ptr<Projector> make_egl_projector();

@@ -1,14 +1,18 @@
 // CPU backend: splatting of surfel discs with a z-buffer (spec §1.5), parallel over views and,
 // when there are fewer views than threads, over horizontal bands of each view.
 //
-// Each task walks the surfels in index order and keeps a pixel only on a strictly smaller
-// depth, so equal depths go to the lower surfel index on any thread count.
+// A pixel shows the nearest covering surfel; surfels within a relative 1e-5 of each other in
+// depth (kDepthTieTolerance) count as tied and the lower index wins. The rule does not depend on
+// drawing order, and the order is a function of the data alone, so images are identical on any
+// thread count.
 //
 // Speed: the cloud is copied once into SoA planes; each view transforms all surfels and computes
 // their footprints in plain loops the compiler vectorises; a footprint is the spec's square
 // clipped to a conservative bound of the disc's perspective image, so pixels the disc cannot
 // cover are rarely visited; the pixel test runs four pixels at a time (SSE2, the x86-64
-// baseline) with a scalar path that performs the same float operations in the same order.
+// baseline) with a scalar path that performs the same float operations in the same order;
+// surfels are drawn nearest first, and one whose nearest possible depth lies behind every pixel
+// of its footprint (8x8 tile far bounds) is skipped, which drops most of an object's back side.
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -27,6 +31,10 @@
 
 namespace partgrasp::detail {
 namespace {
+
+// kDepthTieTolerance (projector_backends.hpp) as the two factors the pixel test uses.
+constexpr float kDepthKeep = 1.f - kDepthTieTolerance;
+constexpr float kDepthNear = 1.f + kDepthTieTolerance;
 
 // The reference's grazing-ray rejection: a pixel whose ray meets the disc at
 // |cos| < 0.05 is not covered (spec §1.5 step 3).
@@ -48,14 +56,110 @@ struct SoaCloud {
   }
 };
 
+// Conservative far bounds of 8x8 pixel tiles of one band, for skipping surfels hidden behind
+// what is already drawn. A tile's bound is +inf while any of its pixels is empty; once full it
+// is the exact largest depth, recomputed lazily after writes.
+class TileBounds {
+ public:
+  static constexpr int kTile = 8;
+
+  void reset(int width, int row0, int row1) {
+    width_ = width, row0_ = row0, row1_ = row1;
+    cols_ = (width + kTile - 1) / kTile;
+    rows_ = (row1 - row0 + kTile - 1) / kTile;
+    const std::size_t n = std::size_t(cols_) * rows_;
+    far_.assign(n, std::numeric_limits<float>::infinity());
+    dirty_.assign(n, 0);
+    empty_.resize(n);
+    for (int ty = 0; ty < rows_; ++ty)
+      for (int tx = 0; tx < cols_; ++tx)
+        empty_[ty * cols_ + tx] = std::min(kTile, width - tx * kTile) *
+                                  std::min(kTile, row1 - row0 - ty * kTile);
+  }
+  void filled(int col, int row) { --empty_[tile(col, row)]; }
+  // The pixels of the rectangle may have changed: their tiles' bounds are stale.
+  void touched(int c_lo, int c_hi, int r_lo, int r_hi) {
+    for (int ty = (r_lo - row0_) / kTile; ty <= (r_hi - row0_) / kTile; ++ty)
+      for (int tx = c_lo / kTile; tx <= c_hi / kTile; ++tx) dirty_[ty * cols_ + tx] = 1;
+  }
+
+  // True when every pixel of the rectangle holds a depth below `z`.
+  bool all_nearer_than(float z, int c_lo, int c_hi, int r_lo, int r_hi, const float* depth) {
+    for (int ty = (r_lo - row0_) / kTile; ty <= (r_hi - row0_) / kTile; ++ty) {
+      for (int tx = c_lo / kTile; tx <= c_hi / kTile; ++tx) {
+        const int t = ty * cols_ + tx;
+        if (empty_[t] > 0) return false;
+        // Writes only bring depths nearer, so a stale bound is still an upper bound: rescan
+        // the tile only when the stale bound is not enough.
+        if (far_[t] < z) continue;
+        if (!dirty_[t]) return false;
+        far_[t] = tile_max(tx, ty, depth), dirty_[t] = 0;
+        if (!(far_[t] < z)) return false;
+      }
+    }
+    return true;
+  }
+
+ private:
+  int tile(int col, int row) const {
+    return int(unsigned(row - row0_) / kTile) * cols_ + int(unsigned(col) / kTile);
+  }
+  float tile_max(int tx, int ty, const float* depth) const {
+    float m = 0.f;
+    const int r_end = std::min(row1_, row0_ + (ty + 1) * kTile);
+    const int c0 = tx * kTile, c_end = std::min(width_, c0 + kTile);
+#if defined(__SSE2__)
+    if (c_end - c0 == kTile) {
+      __m128 m4 = _mm_setzero_ps();
+      for (int r = row0_ + ty * kTile; r < r_end; ++r) {
+        const float* row = depth + std::size_t(r) * width_ + c0;
+        m4 = _mm_max_ps(m4, _mm_max_ps(_mm_loadu_ps(row), _mm_loadu_ps(row + 4)));
+      }
+      alignas(16) float v[4];
+      _mm_store_ps(v, m4);
+      return std::max(std::max(v[0], v[1]), std::max(v[2], v[3]));
+    }
+#endif
+    for (int r = row0_ + ty * kTile; r < r_end; ++r)
+      for (int c = c0; c < c_end; ++c) m = std::max(m, depth[std::size_t(r) * width_ + c]);
+    return m;
+  }
+  int width_ = 0, row0_ = 0, row1_ = 0, cols_ = 0, rows_ = 0;
+  std::vector<float> far_;
+  std::vector<std::uint8_t> dirty_;
+  std::vector<int> empty_;
+};
+
 // Per-thread scratch for one view: the cloud in the camera frame and each surfel's footprint
 // (u_lo > u_hi marks a culled surfel).
 struct ViewScratch {
-  std::vector<float> x, y, z, nx, ny, nz, u_lo, u_hi, v_lo, v_hi, lx;
+  std::vector<float> x, y, z, nx, ny, nz, u_lo, u_hi, v_lo, v_hi, z_min, lx;
+  std::vector<std::uint32_t> order, bucket_start;
+  TileBounds tiles;
+
+  // The unculled surfels, nearest first by z_min in 1024 depth buckets (a counting sort: O(N)).
+  // The order only makes tile skipping effective; the images do not depend on it.
+  void order_front_to_back() {
+    constexpr int kBuckets = 1024;
+    const std::size_t n = z.size();
+    float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+    for (std::size_t j = 0; j < n; ++j)
+      if (u_lo[j] <= u_hi[j]) lo = std::min(lo, z_min[j]), hi = std::max(hi, z_min[j]);
+    order.clear();
+    if (!(lo <= hi)) return;
+    const float scale = hi > lo ? (kBuckets - 1) / (hi - lo) : 0.f;
+    bucket_start.assign(kBuckets + 1, 0);
+    for (std::size_t j = 0; j < n; ++j)
+      if (u_lo[j] <= u_hi[j]) ++bucket_start[1 + int((z_min[j] - lo) * scale)];
+    for (int b = 0; b < kBuckets; ++b) bucket_start[b + 1] += bucket_start[b];
+    order.resize(bucket_start[kBuckets]);
+    for (std::size_t j = 0; j < n; ++j)
+      if (u_lo[j] <= u_hi[j]) order[bucket_start[int((z_min[j] - lo) * scale)]++] = std::uint32_t(j);
+  }
 
   void prepare(const SoaCloud& s, const Camera& cam, const ProjectOptions& opt) {
     const std::size_t n = s.x.size();
-    for (auto* v : {&x, &y, &z, &nx, &ny, &nz, &u_lo, &u_hi, &v_lo, &v_hi}) v->resize(n);
+    for (auto* v : {&x, &y, &z, &nx, &ny, &nz, &u_lo, &u_hi, &v_lo, &v_hi, &z_min}) v->resize(n);
     const Eigen::Isometry3f X_CW = cam.X_CW();
     const Eigen::Matrix3f R = X_CW.linear();
     const Eigen::Vector3f t = X_CW.translation();
@@ -102,6 +206,7 @@ struct ViewScratch {
       vh = bounded ? std::min(vh, fy * ay1 + cy + 1.f) : vh;
       u_lo[j] = culled ? 1.f : ul, u_hi[j] = culled ? -1.f : uh;
       v_lo[j] = vl, v_hi[j] = vh;
+      z_min[j] = z0;  // no point of the disc is nearer
     }
     // Camera-frame ray x per column, with 3 spare entries for the 4-wide path.
     lx.resize(cam.K.width + 3);
@@ -124,26 +229,31 @@ inline void pixel_span(float lo, float hi, int first, int last, int& a, int& b) 
 // The per-surfel, per-row constants of the pixel test (spec §1.5 steps 3-4).
 struct RowSplat {
   float ly, ln_row, ly2_1, nx, pn, px, py, pz, n2, r2, min_cos2;
+  std::int32_t id;
 };
 
 // One pixel: ray l = (lx, ly, 1) meets the disc plane at q = t l, t = (p.n) / (l.n); the pixel
-// is covered if the ray is not grazing (|cos| >= 0.05), t > 0, |q - p| <= r, and q is strictly
-// nearer than what the pixel holds (ties keep the lower surfel index, drawn first).
-inline bool splat_pixel(const RowSplat& s, float lx, float& depth) {
+// is covered if the ray is not grazing (|cos| >= 0.05), t > 0 and |q - p| <= r. The surfel
+// then becomes the visible one if it is nearer by more than kDepthTieTolerance, or within that
+// tolerance of the visible one and of lower index: so the outcome does not depend on the order
+// in which surfels are drawn.
+inline bool splat_pixel(const RowSplat& s, float lx, float& depth, std::int32_t visible) {
   const float ln = lx * s.nx + s.ln_row;
   const float t = s.pn / ln;
   const float dx = t * lx - s.px, dy = t * s.ly - s.py, dz = t - s.pz;
-  const bool hit = (ln * ln >= s.min_cos2 * ((lx * lx + s.ly2_1) * s.n2)) & (t > 0.f) &
-                   (dx * dx + dy * dy + dz * dz <= s.r2) & (t < depth);
-  if (hit) depth = t;
-  return hit;
+  const bool covered = (ln * ln >= s.min_cos2 * ((lx * lx + s.ly2_1) * s.n2)) & (t > 0.f) &
+                       (dx * dx + dy * dy + dz * dz <= s.r2);
+  const bool wins = (t < depth * kDepthKeep) | ((t <= depth * kDepthNear) & (s.id < visible));
+  if (covered & wins) depth = t;
+  return covered & wins;
 }
 
 #if defined(__SSE2__)
 // Four neighbouring pixels at once, lanes past `valid` left untouched: the same float
 // operations as splat_pixel in the same order, so both paths give identical images.
 // Returns the hit lanes as bits.
-inline int splat_pixels4(const RowSplat& s, const float* lx_p, float* depth, int valid) {
+inline int splat_pixels4(const RowSplat& s, const float* lx_p, float* depth,
+                         const std::int32_t* visible, int valid, bool in_row) {
   const __m128 lx = _mm_loadu_ps(lx_p);
   const __m128 ln = _mm_add_ps(_mm_mul_ps(lx, _mm_set1_ps(s.nx)), _mm_set1_ps(s.ln_row));
   const __m128 t = _mm_div_ps(_mm_set1_ps(s.pn), ln);
@@ -155,19 +265,33 @@ inline int splat_pixels4(const RowSplat& s, const float* lx_p, float* depth, int
   const __m128 graze_rhs = _mm_mul_ps(
       _mm_set1_ps(s.min_cos2),
       _mm_mul_ps(_mm_add_ps(_mm_mul_ps(lx, lx), _mm_set1_ps(s.ly2_1)), _mm_set1_ps(s.n2)));
-  alignas(16) float old_a[4] = {depth[0], valid > 1 ? depth[1] : 0.f, valid > 2 ? depth[2] : 0.f,
-                                valid > 3 ? depth[3] : 0.f};
-  const __m128 old = _mm_load_ps(old_a);
+  // Lanes past `valid` are read (and never written) when they lie within the row, `in_row`;
+  // at the image's right edge they are filled in one by one.
+  __m128 old;
+  __m128i vis;
+  if (in_row) {
+    old = _mm_loadu_ps(depth);
+    vis = _mm_loadu_si128(reinterpret_cast<const __m128i*>(visible));
+  } else {
+    alignas(16) float old_a[4] = {depth[0], 0.f, 0.f, 0.f};
+    alignas(16) std::int32_t vis_a[4] = {visible[0], 0, 0, 0};
+    if (valid > 1) old_a[1] = depth[1], vis_a[1] = visible[1];
+    if (valid > 2) old_a[2] = depth[2], vis_a[2] = visible[2];
+    old = _mm_load_ps(old_a);
+    vis = _mm_load_si128(reinterpret_cast<const __m128i*>(vis_a));
+  }
   __m128 hit = _mm_cmpge_ps(_mm_mul_ps(ln, ln), graze_rhs);
   hit = _mm_and_ps(hit, _mm_cmpgt_ps(t, _mm_setzero_ps()));
   hit = _mm_and_ps(hit, _mm_cmple_ps(d2, _mm_set1_ps(s.r2)));
-  hit = _mm_and_ps(hit, _mm_cmplt_ps(t, old));
+  const __m128 nearer = _mm_cmplt_ps(t, _mm_mul_ps(old, _mm_set1_ps(kDepthKeep)));
+  const __m128 tie = _mm_and_ps(_mm_cmple_ps(t, _mm_mul_ps(old, _mm_set1_ps(kDepthNear))),
+                                _mm_castsi128_ps(_mm_cmplt_epi32(_mm_set1_epi32(s.id), vis)));
+  hit = _mm_and_ps(hit, _mm_or_ps(nearer, tie));
   const int bits = _mm_movemask_ps(hit) & ((1 << valid) - 1);
   if (bits != 0) {
     alignas(16) float t_a[4];
     _mm_store_ps(t_a, t);
-    for (int k = 0; k < valid; ++k)
-      if (bits & (1 << k)) depth[k] = t_a[k];
+    for (int b = bits; b != 0; b &= b - 1) depth[__builtin_ctz(unsigned(b))] = t_a[__builtin_ctz(unsigned(b))];
   }
   return bits;
 }
@@ -198,7 +322,7 @@ class CpuProjector final : public Projector {
     const int threads = thread_count();
     const int bands = std::clamp((2 * threads + V - 1) / V, 1, std::max(1, h / 16));
     tbb::parallel_for(tbb::blocked_range<int>(0, V * bands), [&](const tbb::blocked_range<int>& r) {
-      ViewScratch& vs = scratch.local();
+      ViewScratch& vs = scratch.local();  // reused across views
       for (int task = r.begin(); task != r.end(); ++task) {
         const int v = task / bands, b = task % bands;
         vs.prepare(soa, cameras[v], options);
@@ -208,7 +332,7 @@ class CpuProjector final : public Projector {
   }
 
  private:
-  static void splat_view(const SoaCloud& s, const ViewScratch& f, const Intrinsics& K,
+  static void splat_view(const SoaCloud& s, ViewScratch& f, const Intrinsics& K,
                          ImageBatch& out, int v, int row0, int row1) {
     const int w = out.width;
     const std::size_t base = v * out.pixels_per_view();
@@ -218,13 +342,18 @@ class CpuProjector final : public Projector {
     std::int16_t* label = out.label.empty() ? nullptr : out.label.data() + base;
     const float inv_fy = 1.f / K.fy;
 
-    const std::size_t n = s.x.size();
-    for (std::size_t j = 0; j < n; ++j) {
-      if (!(f.u_lo[j] <= f.u_hi[j])) continue;  // culled
+    f.order_front_to_back();
+    TileBounds& tiles = f.tiles;
+    tiles.reset(w, row0, row1);
+
+    for (const std::uint32_t j : f.order) {
       int c_lo, c_hi, r_lo, r_hi;
       pixel_span(f.u_lo[j], f.u_hi[j], 0, w - 1, c_lo, c_hi);
       pixel_span(f.v_lo[j], f.v_hi[j], row0, row1 - 1, r_lo, r_hi);
       if (c_lo > c_hi || r_lo > r_hi) continue;
+      // Hidden behind what is drawn already (no disc point can be as near): skip the pixels.
+      if (tiles.all_nearer_than(f.z_min[j] * (1.f / kDepthNear), c_lo, c_hi, r_lo, r_hi, depth))
+        continue;
 
       const float px = f.x[j], py = f.y[j], pz = f.z[j];
       const float nx = f.nx[j], ny = f.ny[j], nz = f.nz[j];
@@ -235,7 +364,7 @@ class CpuProjector final : public Projector {
       rs.n2 = nx * nx + ny * ny + nz * nz;
       rs.r2 = r * r;
       rs.min_cos2 = kMinRayCos * kMinRayCos;
-      const std::int32_t id = static_cast<std::int32_t>(j);
+      rs.id = static_cast<std::int32_t>(j);
       const std::int16_t lab = s.label.empty() ? std::int16_t(-1) : s.label[j];
       for (int row = r_lo; row <= r_hi; ++row) {
         rs.ly = (row + 0.5f - K.cy) * inv_fy;
@@ -243,23 +372,26 @@ class CpuProjector final : public Projector {
         rs.ly2_1 = rs.ly * rs.ly + 1.f;
         const std::size_t row_base = std::size_t(row) * w;
         float* drow = depth + row_base;
+        std::int32_t* irow = index + row_base;
         auto mark = [&](int col) {
-          index[row_base + col] = id;
+          if (!mask[row_base + col]) tiles.filled(col, row);
+          irow[col] = rs.id;
           mask[row_base + col] = 1;
           if (label) label[row_base + col] = lab;
         };
 #if defined(__SSE2__)
         for (int col = c_lo; col <= c_hi; col += 4) {
           const int valid = std::min(4, c_hi - col + 1);
-          const int bits = splat_pixels4(rs, f.lx.data() + col, drow + col, valid);
-          for (int k = 0; bits >> k; ++k)
-            if (bits & (1 << k)) mark(col + k);
+          const int bits = splat_pixels4(rs, f.lx.data() + col, drow + col, irow + col, valid,
+                                         col + 4 <= w);
+          for (int b = bits; b != 0; b &= b - 1) mark(col + __builtin_ctz(unsigned(b)));
         }
 #else
         for (int col = c_lo; col <= c_hi; ++col)
-          if (splat_pixel(rs, f.lx[col], drow[col])) mark(col);
+          if (splat_pixel(rs, f.lx[col], drow[col], irow[col])) mark(col);
 #endif
       }
+      tiles.touched(c_lo, c_hi, r_lo, r_hi);
     }
   }
 };
