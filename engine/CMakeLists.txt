@@ -1,5 +1,8 @@
 partgrasp_layer_sources(engine_sources ${CMAKE_CURRENT_SOURCE_DIR}/src)
-if(NOT PARTGRASP_WITH_EGL)
+# Exactly one of the two EGL files is built.
+if(PARTGRASP_WITH_EGL)
+  list(FILTER engine_sources EXCLUDE REGEX "egl_unavailable\\.cpp$")
+else()
   list(FILTER engine_sources EXCLUDE REGEX "projector_egl\\.cpp$")
 endif()
 add_library(partgrasp_engine ${engine_sources})
@@ -18,5 +21,6 @@ if(PARTGRASP_WITH_EGL)
   target_link_libraries(partgrasp_engine PRIVATE OpenGL::EGL OpenGL::OpenGL)
   target_compile_definitions(partgrasp_engine PRIVATE PARTGRASP_HAVE_EGL=1)
 endif()
-# Lets the footprint loop use packed square roots (sqrt never sets errno we would read).
-set_source_files_properties(src/projector_cpu.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
+# Lets the footprint loop vectorise: packed square roots (no errno is read) and if-converted
+# selects (no floating-point trap is enabled).
+set_source_files_properties(src/projector_cpu.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")

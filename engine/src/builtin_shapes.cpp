@@ -6,6 +6,8 @@
 #include <optional>
 #include <string>
 
+#include <Eigen/Geometry>
+
 #include "partgrasp/engine/error.hpp"
 
 namespace partgrasp {

@@ -35,7 +35,8 @@ struct RawPoints {
   std::vector<std::uint8_t> rgb;    // 3n or empty
   std::vector<double> label;        // n or empty
   std::vector<std::int64_t> lines;  // ascii: the line of each point; empty for binary
-  LabelSet named_labels;            // from "partgrasp label" comments
+  bool has_normals = false, has_radius = false, has_rgb = false, has_label = false;
+  LabelSet named_labels;  // from "partgrasp label" comments
   std::uint32_t width = 0, height = 0;
 
   [[noreturn]] void fail(std::size_t i, const std::string& what) const {
@@ -54,11 +55,12 @@ CloudFile assemble(const RawPoints& raw, const CloudReadOptions& options) {
   CloudFile out;
   out.width = raw.width;
   out.height = raw.height;
-  out.had_normals = !raw.normals.empty();
-  out.had_radius = !raw.radius.empty();
-  out.had_colors = !raw.rgb.empty();
+  out.had_normals = raw.has_normals;
+  out.had_radius = raw.has_radius;
+  out.had_colors = raw.has_rgb;
   const bool from_colors = options.label_colors != LabelColorMode::none;
-  out.had_labels = from_colors || !raw.label.empty();
+  out.had_labels = from_colors || raw.has_label;
+  if (raw.n == 0) throw InvalidInput(name + ": the cloud is empty (the file holds 0 points)");
 
   if (!out.had_normals && !options.allow_missing_normals)
     throw InvalidInput(name +
@@ -71,8 +73,10 @@ CloudFile assemble(const RawPoints& raw, const CloudReadOptions& options) {
                        describe_float(options.default_radius) + ", expected > 0");
 
   SurfelCloud& c = out.cloud;
-  if (from_colors) c.label_set = options.label_table;
-  else c.label_set = raw.named_labels;
+  if (from_colors)
+    c.label_set = options.label_table;
+  else
+    c.label_set = raw.named_labels;
   const bool fixed_table = from_colors && !options.label_table.empty();
   const int named = c.label_set.size();
   std::unordered_map<std::uint32_t, int> color_label;  // dense labels by first appearance
@@ -90,7 +94,7 @@ CloudFile assemble(const RawPoints& raw, const CloudReadOptions& options) {
     bool valid = true;
     std::string why;
     for (int a = 0; a < 3 && valid; ++a) {
-      p[a] = static_cast<float>(raw.xyz[3 * i + a]);
+      p[a] = detail::to_float(raw.xyz[3 * i + a]);
       if (!std::isfinite(p[a])) {
         valid = false;
         why = std::string(kPositionNames[a]) + " is " + describe_float(raw.xyz[3 * i + a]) +
@@ -99,7 +103,7 @@ CloudFile assemble(const RawPoints& raw, const CloudReadOptions& options) {
     }
     if (valid && out.had_normals)
       for (int a = 0; a < 3 && valid; ++a) {
-        nrm[a] = static_cast<float>(raw.normals[3 * i + a]);
+        nrm[a] = detail::to_float(raw.normals[3 * i + a]);
         if (!std::isfinite(nrm[a])) {
           valid = false;
           why = std::string(kNormalNames[a]) + " is " + describe_float(raw.normals[3 * i + a]) +
@@ -114,10 +118,9 @@ CloudFile assemble(const RawPoints& raw, const CloudReadOptions& options) {
       raw.fail(i, why + " (set skip_invalid_points to drop invalid points)");
     }
     if (out.had_normals) {
-      const double len = std::sqrt(double(nrm[0]) * nrm[0] + double(nrm[1]) * nrm[1] +
-                                   double(nrm[2]) * nrm[2]);
-      if (!(len > 1e-12))
-        raw.fail(i, "the normal has zero length, expected a unit vector");
+      const double len =
+          std::sqrt(double(nrm[0]) * nrm[0] + double(nrm[1]) * nrm[1] + double(nrm[2]) * nrm[2]);
+      if (!(len > 1e-12)) raw.fail(i, "the normal has zero length, expected a unit vector");
       // Files keep a few digits; renormalise only what is visibly off so that exact unit
       // normals read back bit for bit.
       if (std::fabs(len - 1.0) > 1e-5)
@@ -125,27 +128,25 @@ CloudFile assemble(const RawPoints& raw, const CloudReadOptions& options) {
     }
     float r = options.default_radius;
     if (out.had_radius) {
-      r = static_cast<float>(raw.radius[i]);
+      r = detail::to_float(raw.radius[i]);
       if (!(std::isfinite(r) && r > 0.f))
         raw.fail(i, "radius " + describe_float(raw.radius[i]) + ", expected a finite value > 0");
     }
     std::int32_t label = -1;
     if (from_colors) {
       const std::uint8_t* rgb = &raw.rgb[3 * i];
-      const bool background =
-          (rgb[0] == 255 && rgb[1] == 255 && rgb[2] == 255) ||
-          (options.label_colors == LabelColorMode::compat && rgb[0] >= 250 && rgb[1] >= 250 &&
-           rgb[2] >= 250);
+      const bool background = (rgb[0] == 255 && rgb[1] == 255 && rgb[2] == 255) ||
+                              (options.label_colors == LabelColorMode::compat && rgb[0] >= 250 &&
+                               rgb[1] >= 250 && rgb[2] >= 250);
       if (!background) {
         if (fixed_table) {
           label = c.label_set.find_color(rgb[0], rgb[1], rgb[2]);
           if (label < 0)
-            raw.fail(i, "colour (" + std::to_string(rgb[0]) + ", " + std::to_string(rgb[1]) +
-                            ", " + std::to_string(rgb[2]) + ") is not in the label table");
+            raw.fail(i, "colour (" + std::to_string(rgb[0]) + ", " + std::to_string(rgb[1]) + ", " +
+                            std::to_string(rgb[2]) + ") is not in the label table");
         } else {
           const auto [it, added] = color_label.try_emplace(pack_rgb(rgb), c.label_set.size());
-          if (added)
-            c.label_set.add("part" + std::to_string(it->second), rgb[0], rgb[1], rgb[2]);
+          if (added) c.label_set.add("part" + std::to_string(it->second), rgb[0], rgb[1], rgb[2]);
           label = it->second;
         }
       }
@@ -167,10 +168,8 @@ CloudFile assemble(const RawPoints& raw, const CloudReadOptions& options) {
     if (out.had_colors) c.colors.insert(c.colors.end(), &raw.rgb[3 * i], &raw.rgb[3 * i] + 3);
   }
   if (c.empty())
-    throw InvalidInput(name + ": the cloud is empty (" +
-                       (raw.n == 0 ? std::string("the file holds 0 points")
-                                   : "all " + std::to_string(raw.n) + " points are invalid") +
-                       ")");
+    throw InvalidInput(name + ": the cloud is empty (all " + std::to_string(raw.n) +
+                       " points are invalid)");
   if (out.had_normals) validate(c, name);
   return out;
 }
@@ -249,7 +248,8 @@ PcdHeader parse_pcd_header(std::string_view bytes, const std::string& name) {
     } else if (key == "TYPE") {
       types_line = cur.line_number();
       while (tok.next(t)) {
-        if (t != "I" && t != "U" && t != "F") cur.fail("TYPE: " + quote_token(t) + ", expected I, U or F");
+        if (t != "I" && t != "U" && t != "F")
+          cur.fail("TYPE: " + quote_token(t) + ", expected I, U or F");
         types.push_back(t[0]);
       }
     } else if (key == "COUNT") {
@@ -272,16 +272,22 @@ PcdHeader parse_pcd_header(std::string_view bytes, const std::string& name) {
         if (!parse_number(t, v)) cur.fail("VIEWPOINT: " + quote_token(t) + " is not a number");
         ++k;
       }
-      if (k != 7) cur.fail("VIEWPOINT: " + std::to_string(k) + " values, expected 7 (tx ty tz qw qx qy qz)");
+      if (k != 7)
+        cur.fail("VIEWPOINT: " + std::to_string(k) + " values, expected 7 (tx ty tz qw qx qy qz)");
     } else if (key == "POINTS") {
       h.points = read_uint("POINTS");
       have_points = true;
     } else if (key == "DATA") {
-      if (!tok.next(t) || !tok.empty()) cur.fail("DATA: expected ascii, binary or binary_compressed");
-      if (t == "ascii") h.data = PcdData::ascii;
-      else if (t == "binary") h.data = PcdData::binary;
-      else if (t == "binary_compressed") h.data = PcdData::binary_compressed;
-      else cur.fail("DATA " + quote_token(t) + ", expected ascii, binary or binary_compressed");
+      if (!tok.next(t) || !tok.empty())
+        cur.fail("DATA: expected ascii, binary or binary_compressed");
+      if (t == "ascii")
+        h.data = PcdData::ascii;
+      else if (t == "binary")
+        h.data = PcdData::binary;
+      else if (t == "binary_compressed")
+        h.data = PcdData::binary_compressed;
+      else
+        cur.fail("DATA " + quote_token(t) + ", expected ascii, binary or binary_compressed");
       have_data = true;
     } else {
       cur.fail("unknown PCD header keyword " + quote_token(key));
@@ -300,16 +306,18 @@ PcdHeader parse_pcd_header(std::string_view bytes, const std::string& name) {
                      "TYPE has " + std::to_string(types.size()) + " values for " +
                          std::to_string(nf) + " fields");
   if (!counts.empty() && counts.size() != nf)
-    throw ParseError(name, counts_line, "COUNT has " + std::to_string(counts.size()) +
-                                            " values for " + std::to_string(nf) + " fields");
+    throw ParseError(name, counts_line,
+                     "COUNT has " + std::to_string(counts.size()) + " values for " +
+                         std::to_string(nf) + " fields");
   for (std::size_t k = 0; k < nf; ++k) {
     PcdField& f = h.fields[k];
     f.size = sizes[k];
     f.type = types[k];
     f.count = counts.empty() ? 1 : counts[k];
     if (f.type == 'F' && f.size != 4 && f.size != 8)
-      throw ParseError(name, types_line, "field " + f.name + ": TYPE F with SIZE " +
-                                             std::to_string(f.size) + ", expected 4 or 8");
+      throw ParseError(
+          name, types_line,
+          "field " + f.name + ": TYPE F with SIZE " + std::to_string(f.size) + ", expected 4 or 8");
     f.offset = h.point_size;
     f.token = h.values;
     h.point_size += static_cast<std::size_t>(f.size) * static_cast<std::size_t>(f.count);
@@ -322,9 +330,9 @@ PcdHeader parse_pcd_header(std::string_view bytes, const std::string& name) {
   const std::uint64_t wh = h.width * h.height;
   if (!have_points) h.points = wh;  // 0.6 headers may leave POINTS out
   if (h.points != wh)
-    cur.fail("POINTS " + std::to_string(h.points) + " disagrees with WIDTH x HEIGHT = " +
-             std::to_string(h.width) + " x " + std::to_string(h.height) + " = " +
-             std::to_string(wh));
+    cur.fail("POINTS " + std::to_string(h.points) +
+             " disagrees with WIDTH x HEIGHT = " + std::to_string(h.width) + " x " +
+             std::to_string(h.height) + " = " + std::to_string(wh));
   h.body_offset = cur.offset();
   h.body_first_line = cur.line_number() + 1;
   return h;
@@ -332,21 +340,30 @@ PcdHeader parse_pcd_header(std::string_view bytes, const std::string& name) {
 
 double load_pcd_value(const char* p, char type, int size) {
   switch (type) {
-    case 'F': return size == 4 ? double(detail::load<float>(p, kSwapNative))
-                               : detail::load<double>(p, kSwapNative);
+    case 'F':
+      return size == 4 ? double(detail::load<float>(p, kSwapNative))
+                       : detail::load<double>(p, kSwapNative);
     case 'I':
       switch (size) {
-        case 1: return static_cast<std::int8_t>(*p);
-        case 2: return detail::load<std::int16_t>(p, kSwapNative);
-        case 4: return detail::load<std::int32_t>(p, kSwapNative);
-        default: return static_cast<double>(detail::load<std::int64_t>(p, kSwapNative));
+        case 1:
+          return static_cast<std::int8_t>(*p);
+        case 2:
+          return detail::load<std::int16_t>(p, kSwapNative);
+        case 4:
+          return detail::load<std::int32_t>(p, kSwapNative);
+        default:
+          return static_cast<double>(detail::load<std::int64_t>(p, kSwapNative));
       }
     default:
       switch (size) {
-        case 1: return static_cast<std::uint8_t>(*p);
-        case 2: return detail::load<std::uint16_t>(p, kSwapNative);
-        case 4: return detail::load<std::uint32_t>(p, kSwapNative);
-        default: return static_cast<double>(detail::load<std::uint64_t>(p, kSwapNative));
+        case 1:
+          return static_cast<std::uint8_t>(*p);
+        case 2:
+          return detail::load<std::uint16_t>(p, kSwapNative);
+        case 4:
+          return detail::load<std::uint32_t>(p, kSwapNative);
+        default:
+          return static_cast<double>(detail::load<std::uint64_t>(p, kSwapNative));
       }
   }
 }
@@ -391,19 +408,20 @@ CloudFile parse_pcd(std::string_view bytes, const std::string& name,
                     const CloudReadOptions& options) {
   const PcdHeader h = parse_pcd_header(bytes, name);
   int field_of[kSlots];
-  const char* slot_names[kSlots] = {"x", "y", "z", "normal_x", "normal_y", "normal_z",
-                                    "radius", "rgb", "label"};
+  const char* slot_names[kSlots] = {"x",        "y",      "z",   "normal_x", "normal_y",
+                                    "normal_z", "radius", "rgb", "label"};
   for (int s = 0; s < kSlots; ++s) field_of[s] = h.find(slot_names[s]);
   if (field_of[kRgb] < 0) field_of[kRgb] = h.find("rgba");
   for (int s = 0; s < kSlots; ++s) {
     if (field_of[s] < 0) continue;
     const PcdField& f = h.fields[static_cast<std::size_t>(field_of[s])];
     if (f.count != 1)
-      throw ParseError(name, 0, "field " + f.name + " has COUNT " + std::to_string(f.count) +
-                                    ", expected 1");
+      throw ParseError(
+          name, 0, "field " + f.name + " has COUNT " + std::to_string(f.count) + ", expected 1");
     if (s == kRgb && f.size != 4)
-      throw ParseError(name, 0, "field " + f.name + " has SIZE " + std::to_string(f.size) +
-                                    ", expected 4 (packed 0xAARRGGBB)");
+      throw ParseError(name, 0,
+                       "field " + f.name + " has SIZE " + std::to_string(f.size) +
+                           ", expected 4 (packed 0xAARRGGBB)");
   }
   for (int a = 0; a < 3; ++a)
     if (field_of[kX + a] < 0)
@@ -437,9 +455,46 @@ CloudFile parse_pcd(std::string_view bytes, const std::string& name,
                          "(truncated file or wrong count)");
   }
 
-  const bool has_n = n_normals == 3, has_r = field_of[kRadius] >= 0,
-             has_rgb = field_of[kRgb] >= 0, has_label = field_of[kLabel] >= 0;
+  // binary_compressed: the size words must agree with POINTS before anything is allocated.
+  std::uint32_t compressed_size = 0;
+  if (h.data == PcdData::binary_compressed) {
+    if (remaining < 8)
+      throw ParseError(name, 0, "binary_compressed data ends before its two size words");
+    const char* words = bytes.data() + h.body_offset;
+    const auto compressed = detail::load<std::uint32_t>(words, kSwapNative);
+    const auto uncompressed = detail::load<std::uint32_t>(words + 4, kSwapNative);
+    // (POINTS beyond 2^32 cannot match a 32-bit size; checked first so the product cannot wrap.)
+    if (h.points > std::numeric_limits<std::uint32_t>::max() ||
+        uncompressed != static_cast<std::uint64_t>(n) * h.point_size)
+      throw ParseError(name, 0,
+                       "binary_compressed: uncompressed size " + std::to_string(uncompressed) +
+                           " bytes, expected POINTS x point size = " + std::to_string(n) + " x " +
+                           std::to_string(h.point_size));
+    if (compressed > remaining - 8)
+      throw ParseError(name, 0,
+                       "binary_compressed: " + std::to_string(compressed) +
+                           " compressed bytes declared, " + std::to_string(remaining - 8) +
+                           " present (truncated file)");
+    if (compressed < remaining - 8)
+      throw ParseError(name, 0,
+                       std::to_string(remaining - 8 - compressed) +
+                           " bytes after the compressed data (trailing garbage)");
+    // LZF expands at most 88-fold (a 3-byte back reference gives 264 bytes).
+    if (uncompressed > 88ull * compressed + 8)
+      throw ParseError(name, 0,
+                       "corrupt LZF data: " + std::to_string(compressed) +
+                           " compressed bytes cannot decode to the declared " +
+                           std::to_string(uncompressed));
+    compressed_size = compressed;
+  }
+
+  const bool has_n = n_normals == 3, has_r = field_of[kRadius] >= 0, has_rgb = field_of[kRgb] >= 0,
+             has_label = field_of[kLabel] >= 0;
   raw.n = n;
+  raw.has_normals = has_n;
+  raw.has_radius = has_r;
+  raw.has_rgb = has_rgb;
+  raw.has_label = has_label;
   raw.xyz.resize(3 * n);
   if (has_n) raw.normals.resize(3 * n);
   if (has_r) raw.radius.resize(n);
@@ -448,11 +503,24 @@ CloudFile parse_pcd(std::string_view bytes, const std::string& name,
   // Where slot s of point i goes.
   auto store = [&](int s, std::size_t i, double v) {
     switch (s) {
-      case kX: case kY: case kZ: raw.xyz[3 * i + (s - kX)] = v; break;
-      case kNx: case kNy: case kNz: raw.normals[3 * i + (s - kNx)] = v; break;
-      case kRadius: raw.radius[i] = v; break;
-      case kLabel: raw.label[i] = v; break;
-      default: break;
+      case kX:
+      case kY:
+      case kZ:
+        raw.xyz[3 * i + (s - kX)] = v;
+        break;
+      case kNx:
+      case kNy:
+      case kNz:
+        raw.normals[3 * i + (s - kNx)] = v;
+        break;
+      case kRadius:
+        raw.radius[i] = v;
+        break;
+      case kLabel:
+        raw.label[i] = v;
+        break;
+      default:
+        break;
     }
   };
   auto store_rgb = [&](std::size_t i, std::uint32_t bits) {
@@ -504,8 +572,8 @@ CloudFile parse_pcd(std::string_view bytes, const std::string& name,
                         " values of the point");
     }
     if (cur.next_content(line, 0))
-      cur.fail("more data than POINTS " + std::to_string(n) + " points: " +
-               quote_token(Tokens(line).rest()));
+      cur.fail("more data than POINTS " + std::to_string(n) +
+               " points: " + quote_token(Tokens(line).rest()));
     return assemble(raw, options);
   }
 
@@ -526,31 +594,14 @@ CloudFile parse_pcd(std::string_view bytes, const std::string& name,
                            : std::to_string(remaining - need) + " bytes after the data of POINTS " +
                                  std::to_string(n) + " points (wrong count or trailing garbage)");
   } else {
-    if (remaining < 8)
-      throw ParseError(name, 0, "binary_compressed data ends before its two size words");
-    const auto compressed = detail::load<std::uint32_t>(data, kSwapNative);
-    const auto uncompressed = detail::load<std::uint32_t>(data + 4, kSwapNative);
-    const std::uint64_t need = static_cast<std::uint64_t>(n) * h.point_size;
-    if (uncompressed != need)
-      throw ParseError(name, 0,
-                       "binary_compressed: uncompressed size " + std::to_string(uncompressed) +
-                           " bytes, expected POINTS x point size = " + std::to_string(n) + " x " +
-                           std::to_string(h.point_size));
-    if (compressed > remaining - 8)
-      throw ParseError(name, 0,
-                       "binary_compressed: " + std::to_string(compressed) +
-                           " compressed bytes declared, " + std::to_string(remaining - 8) +
-                           " present (truncated file)");
-    if (compressed < remaining - 8)
-      throw ParseError(name, 0,
-                       std::to_string(remaining - 8 - compressed) +
-                           " bytes after the compressed data (trailing garbage)");
-    unpacked = lzf_decompress(std::string_view(data + 8, compressed), uncompressed, name);
+    unpacked = lzf_decompress(std::string_view(data + 8, compressed_size),
+                              static_cast<std::size_t>(n * h.point_size), name);
     data = unpacked.data();
     std::size_t off = 0;
     for (std::size_t k = 0; k < h.fields.size(); ++k) {
       soa_offset[k] = off;
-      off += n * static_cast<std::size_t>(h.fields[k].size) * static_cast<std::size_t>(h.fields[k].count);
+      off += n * static_cast<std::size_t>(h.fields[k].size) *
+             static_cast<std::size_t>(h.fields[k].count);
     }
   }
   for (int s = 0; s < kSlots; ++s) {
@@ -563,8 +614,10 @@ CloudFile parse_pcd(std::string_view bytes, const std::string& name,
       stride = static_cast<std::size_t>(f.size);
     }
     for (std::size_t i = 0; i < n; ++i, p += stride) {
-      if (s == kRgb) store_rgb(i, detail::load<std::uint32_t>(p, kSwapNative));
-      else store(s, i, load_pcd_value(p, f.type, f.size));
+      if (s == kRgb)
+        store_rgb(i, detail::load<std::uint32_t>(p, kSwapNative));
+      else
+        store(s, i, load_pcd_value(p, f.type, f.size));
     }
   }
   return assemble(raw, options);
@@ -586,14 +639,20 @@ CloudFile parse_ply_cloud(std::string_view bytes, const std::string& name,
     int i = ve.find(a);
     if (i < 0 && !b.empty()) i = ve.find(b);
     if (i >= 0 && ve.properties[static_cast<std::size_t>(i)].is_list)
-      throw ParseError(name, 0, "element vertex: property " + std::string(a) +
-                                    " is a list, expected a scalar");
+      throw ParseError(
+          name, 0, "element vertex: property " + std::string(a) + " is a list, expected a scalar");
     return i;
   };
-  const int props[10] = {scalar("x"),     scalar("y"),          scalar("z"),
-                         scalar("nx", "normal_x"), scalar("ny", "normal_y"),
-                         scalar("nz", "normal_z"), scalar("radius"), scalar("red"),
-                         scalar("green"), scalar("blue")};
+  const int props[10] = {scalar("x"),
+                         scalar("y"),
+                         scalar("z"),
+                         scalar("nx", "normal_x"),
+                         scalar("ny", "normal_y"),
+                         scalar("nz", "normal_z"),
+                         scalar("radius"),
+                         scalar("red"),
+                         scalar("green"),
+                         scalar("blue")};
   const int label_prop[1] = {scalar("label")};
   for (int a = 0; a < 3; ++a)
     if (props[a] < 0)
@@ -622,6 +681,10 @@ CloudFile parse_ply_cloud(std::string_view bytes, const std::string& name,
     raw.xyz.resize(3 * n);
     for (std::size_t i = 0; i < n; ++i)
       for (int a = 0; a < 3; ++a) raw.xyz[3 * i + a] = d.columns[a][i];
+    raw.has_normals = n_normals == 3;
+    raw.has_radius = props[6] >= 0;
+    raw.has_rgb = n_rgb == 3;
+    raw.has_label = label_prop[0] >= 0;
     if (n_normals == 3) {
       raw.normals.resize(3 * n);
       for (std::size_t i = 0; i < n; ++i)
@@ -680,7 +743,8 @@ std::string pcd_bytes(const SurfelCloud& cloud, const CloudWriteOptions& o,
   const std::size_t n = cloud.size();
   std::string s = "# .PCD v0.7 - Point Cloud Data file format (written by partgrasp)\n";
   for (int i = 0; i < cloud.label_set.size(); ++i)
-    s += "# " + detail::label_comment(i, cloud.label_set.entries[static_cast<std::size_t>(i)]) + "\n";
+    s += "# " + detail::label_comment(i, cloud.label_set.entries[static_cast<std::size_t>(i)]) +
+         "\n";
   const int nf = 7 + has_rgb + has_label;
   s += "VERSION 0.7\nFIELDS x y z normal_x normal_y normal_z radius";
   if (has_rgb) s += " rgb";
@@ -688,7 +752,7 @@ std::string pcd_bytes(const SurfelCloud& cloud, const CloudWriteOptions& o,
   s += "\nSIZE";
   for (int k = 0; k < nf; ++k) s += " 4";
   s += "\nTYPE F F F F F F F";
-  if (has_rgb) s += " F";  // PCL's PointXYZRGB convention: packed bits in a float
+  if (has_rgb) s += " U";  // packed 0x00RRGGBB, as PCL 1.13 writes rgb
   if (has_label) s += " U";
   s += "\nCOUNT";
   for (int k = 0; k < nf; ++k) s += " 1";
@@ -713,8 +777,10 @@ std::string pcd_bytes(const SurfelCloud& cloud, const CloudWriteOptions& o,
         words(i, w);
         for (int k = 0; k < nf; ++k) {
           if (k) s += ' ';
-          if (k < 7) append_number(s, std::bit_cast<float>(w[k]));
-          else append_number(s, std::int64_t{w[k]});  // rgb bits and labels as uint32, as PCL
+          if (k < 7)
+            append_number(s, std::bit_cast<float>(w[k]));
+          else
+            append_number(s, std::int64_t{w[k]});  // rgb bits and labels as uint32
         }
         s += '\n';
       }
@@ -736,9 +802,9 @@ std::string pcd_bytes(const SurfelCloud& cloud, const CloudWriteOptions& o,
           words(i, w);
           detail::store(soa, w[k], kSwapNative);
         }
-      const std::string packed = lzf_compress(soa);
       if (soa.size() > std::numeric_limits<std::uint32_t>::max())
         throw InvalidInput(name + ": too many points for PCD binary_compressed (4 GiB limit)");
+      const std::string packed = lzf_compress(soa);
       detail::store(s, static_cast<std::uint32_t>(packed.size()), kSwapNative);
       detail::store(s, static_cast<std::uint32_t>(soa.size()), kSwapNative);
       s += packed;
@@ -747,26 +813,35 @@ std::string pcd_bytes(const SurfelCloud& cloud, const CloudWriteOptions& o,
     case CloudEncoding::binary_big_endian:
       break;
   }
-  throw InvalidInput(name + ": PCD has no big-endian encoding (use ascii, binary or "
-                            "binary_compressed)");
+  throw InvalidInput(name +
+                     ": PCD has no big-endian encoding (use ascii, binary or "
+                     "binary_compressed)");
 }
 
 std::string ply_cloud_bytes(const SurfelCloud& cloud, const CloudWriteOptions& o,
                             const std::string& name) {
   ply::Encoding enc;
   switch (o.encoding) {
-    case CloudEncoding::ascii: enc = ply::Encoding::ascii; break;
-    case CloudEncoding::binary: enc = ply::Encoding::binary_little_endian; break;
-    case CloudEncoding::binary_big_endian: enc = ply::Encoding::binary_big_endian; break;
+    case CloudEncoding::ascii:
+      enc = ply::Encoding::ascii;
+      break;
+    case CloudEncoding::binary:
+      enc = ply::Encoding::binary_little_endian;
+      break;
+    case CloudEncoding::binary_big_endian:
+      enc = ply::Encoding::binary_big_endian;
+      break;
     default:
-      throw InvalidInput(name + ": PLY has no binary_compressed encoding (use ascii, binary or "
-                                "binary_big_endian)");
+      throw InvalidInput(name +
+                         ": PLY has no binary_compressed encoding (use ascii, binary or "
+                         "binary_big_endian)");
   }
   const std::vector<std::uint8_t> rgb = colors_to_write(cloud, o, name);
   const bool has_rgb = !rgb.empty(), has_label = o.write_labels && cloud.has_labels();
   std::vector<std::string> comments = {"written by partgrasp"};
   for (int i = 0; i < cloud.label_set.size(); ++i)
-    comments.push_back(detail::label_comment(i, cloud.label_set.entries[static_cast<std::size_t>(i)]));
+    comments.push_back(
+        detail::label_comment(i, cloud.label_set.entries[static_cast<std::size_t>(i)]));
   ply::Element ve{"vertex", static_cast<std::int64_t>(cloud.size()), {}};
   for (const char* p : {"x", "y", "z", "nx", "ny", "nz", "radius"})
     ve.properties.push_back({p, ply::Type::float32});
@@ -802,8 +877,9 @@ std::string lzf_decompress(std::string_view compressed, std::size_t expected_siz
   const std::size_t in_len = compressed.size();
   std::size_t ip = 0, op = 0;
   auto corrupt = [&](std::size_t at, const std::string& why) {
-    throw ParseError(name, 0, "corrupt LZF data at byte offset " + std::to_string(at) +
-                                  " of the compressed block: " + why);
+    throw ParseError(name, 0,
+                     "corrupt LZF data at byte offset " + std::to_string(at) +
+                         " of the compressed block: " + why);
   };
   while (ip < in_len) {
     const std::size_t ctrl_at = ip;
@@ -812,8 +888,8 @@ std::string lzf_decompress(std::string_view compressed, std::size_t expected_siz
       const std::size_t len = ctrl + 1;
       if (len > in_len - ip) corrupt(ctrl_at, "a literal run goes past the end of the data");
       if (len > expected_size - op)
-        corrupt(ctrl_at, "the output would exceed the declared " + std::to_string(expected_size) +
-                             " bytes");
+        corrupt(ctrl_at,
+                "the output would exceed the declared " + std::to_string(expected_size) + " bytes");
       std::memcpy(out.data() + op, in + ip, len);
       ip += len;
       op += len;
@@ -831,8 +907,8 @@ std::string lzf_decompress(std::string_view compressed, std::size_t expected_siz
       corrupt(ctrl_at, "a back reference points " + std::to_string(distance) +
                            " bytes back, before the start of the output");
     if (len > expected_size - op)
-      corrupt(ctrl_at, "the output would exceed the declared " + std::to_string(expected_size) +
-                           " bytes");
+      corrupt(ctrl_at,
+              "the output would exceed the declared " + std::to_string(expected_size) + " bytes");
     // Byte by byte: the source may overlap the bytes being written (runs).
     char* dst = out.data() + op;
     const char* src = dst - distance;
@@ -840,15 +916,16 @@ std::string lzf_decompress(std::string_view compressed, std::size_t expected_siz
     op += len;
   }
   if (op != expected_size)
-    throw ParseError(name, 0, "corrupt LZF data: it decodes to " + std::to_string(op) +
-                                  " bytes, expected " + std::to_string(expected_size));
+    throw ParseError(name, 0,
+                     "corrupt LZF data: it decodes to " + std::to_string(op) + " bytes, expected " +
+                         std::to_string(expected_size));
   return out;
 }
 
 std::string lzf_compress(std::string_view data) {
   constexpr std::size_t kHashBits = 14;
-  constexpr std::size_t kMaxDistance = 1 << 13;      // 13 bits of distance
-  constexpr std::size_t kMaxMatch = 7 + 255 + 2;     // longest back reference
+  constexpr std::size_t kMaxDistance = 1 << 13;   // 13 bits of distance
+  constexpr std::size_t kMaxMatch = 7 + 255 + 2;  // longest back reference
   const auto* in = reinterpret_cast<const unsigned char*>(data.data());
   const std::size_t n = data.size();
   std::string out;
@@ -930,8 +1007,10 @@ void write_cloud(const SurfelCloud& cloud, const std::filesystem::path& path,
   validate(cloud, name);
   const std::string format = format_extension(path);
   std::string bytes;
-  if (format == ".pcd") bytes = pcd_bytes(cloud, options, name);
-  else if (format == ".ply") bytes = ply_cloud_bytes(cloud, options, name);
+  if (format == ".pcd")
+    bytes = pcd_bytes(cloud, options, name);
+  else if (format == ".ply")
+    bytes = ply_cloud_bytes(cloud, options, name);
   else
     throw InvalidInput(name + ": unknown cloud format " + quote_token(format) +
                        ", expected .pcd or .ply (optionally .gz)");

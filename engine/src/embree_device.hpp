@@ -22,13 +22,20 @@ namespace partgrasp::detail {
 
 inline const char* embree_error_name(RTCError code) {
   switch (code) {
-    case RTC_ERROR_NONE: return "no error";
-    case RTC_ERROR_UNKNOWN: return "unknown error";
-    case RTC_ERROR_INVALID_ARGUMENT: return "invalid argument";
-    case RTC_ERROR_INVALID_OPERATION: return "invalid operation";
-    case RTC_ERROR_OUT_OF_MEMORY: return "out of memory";
-    case RTC_ERROR_UNSUPPORTED_CPU: return "unsupported CPU (Embree needs at least SSE2)";
-    case RTC_ERROR_CANCELLED: return "cancelled";
+    case RTC_ERROR_NONE:
+      return "no error";
+    case RTC_ERROR_UNKNOWN:
+      return "unknown error";
+    case RTC_ERROR_INVALID_ARGUMENT:
+      return "invalid argument";
+    case RTC_ERROR_INVALID_OPERATION:
+      return "invalid operation";
+    case RTC_ERROR_OUT_OF_MEMORY:
+      return "out of memory";
+    case RTC_ERROR_UNSUPPORTED_CPU:
+      return "unsupported CPU (Embree needs at least SSE2)";
+    case RTC_ERROR_CANCELLED:
+      return "cancelled";
   }
   return "unrecognised error code";
 }
@@ -42,7 +49,8 @@ class EmbreeDevice {
   explicit EmbreeDevice(std::string_view who) : who_(who) {
     device_ = rtcNewDevice(nullptr);
     if (device_ == nullptr)
-      throw Unavailable(who_ + ": no Embree device: " + embree_error_name(rtcGetDeviceError(nullptr)));
+      throw Unavailable(who_ +
+                        ": no Embree device: " + embree_error_name(rtcGetDeviceError(nullptr)));
     rtcSetDeviceErrorFunction(device_, &EmbreeDevice::on_error, this);
   }
   ~EmbreeDevice() { rtcReleaseDevice(device_); }
@@ -72,6 +80,13 @@ class EmbreeDevice {
                 (message.empty() ? "" : ": " + message));
   }
 
+  // For an Embree call that returned null: throws check()'s Error, or a plain one when Embree
+  // left no error code.
+  [[noreturn]] void fail(std::string_view doing) const {
+    check(doing);
+    throw Error(who_ + ": " + std::string(doing) + ": Embree returned nothing");
+  }
+
  private:
   static void on_error(void* self, RTCError /*code*/, const char* message) {
     auto* device = static_cast<EmbreeDevice*>(self);
@@ -94,6 +109,21 @@ struct GeometryRelease {
   void operator()(RTCGeometry geometry) const { rtcReleaseGeometry(geometry); }
 };
 using GeometryHandle = std::unique_ptr<RTCGeometryTy, GeometryRelease>;
+
+// Sets a new buffer of `count` items of `stride` bytes on slot 0 of `type` and returns its
+// memory. The buffer has 16 bytes of slack: Embree reads elements with 16-byte loads and pads only
+// the vertex buffers it allocates itself, so a float3 normal buffer from rtcSetNewGeometryBuffer
+// is read 4 bytes past its end.
+inline void* set_padded_buffer(const EmbreeDevice& device, RTCGeometry geometry, RTCBufferType type,
+                               RTCFormat format, std::size_t stride, std::size_t count) {
+  RTCBuffer buffer = rtcNewBuffer(device.get(), stride * count + 16);
+  if (buffer == nullptr) device.fail("allocating a geometry buffer");
+  rtcSetGeometryBuffer(geometry, type, 0, format, buffer, 0, stride, count);
+  void* data = rtcGetBufferData(buffer);
+  rtcReleaseBuffer(buffer);  // the geometry keeps its own reference
+  device.check("setting a geometry buffer");
+  return data;
+}
 
 // A half-open pixel rectangle [row0, row1) x [col0, col1).
 struct PixelRect {
@@ -126,8 +156,12 @@ inline PixelRect pixels_seeing_box(const Camera& cam, const RTCBounds& b) {
     v_lo = std::min(v_lo, v), v_hi = std::max(v_hi, v);
   }
   // Pixel c is in when its centre c + 0.5 lies in [u_lo, u_hi] (clamped before the int cast).
-  auto lo = [](float x, int n) { return int(std::clamp(std::floor(x - 0.5f) - 1.f, 0.f, float(n))); };
-  auto hi = [](float x, int n) { return int(std::clamp(std::floor(x - 0.5f) + 2.f, 0.f, float(n))); };
+  auto lo = [](float x, int n) {
+    return int(std::clamp(std::floor(x - 0.5f) - 1.f, 0.f, float(n)));
+  };
+  auto hi = [](float x, int n) {
+    return int(std::clamp(std::floor(x - 0.5f) + 2.f, 0.f, float(n)));
+  };
   return {lo(v_lo, full.row1), hi(v_hi, full.row1), lo(u_lo, full.col1), hi(u_hi, full.col1)};
 }
 
@@ -135,20 +169,24 @@ inline PixelRect pixels_seeing_box(const Camera& cam, const RTCBounds& b) {
 constexpr int kTileSide = 16;
 constexpr int kPacketSide = 4;
 
-inline int tiles_across(int pixels) { return (pixels + kTileSide - 1) / kTileSide; }
+inline int tiles_across(int pixels) {
+  return (pixels + kTileSide - 1) / kTileSide;
+}
 
 // Casts one ray per pixel centre of `rect` from the camera centre in packets of 16 and calls
-// on_hit(row, col, t, geomID, primID) for each pixel whose ray hit. The direction is
-// R_WC (lx, ly, 1), not normalised, so t is the camera-space depth z of the hit; the ray id is
-// the pixel's index row * width + col, so intersection filters know the pixel.
-template <class OnHit>
-void trace_pixels(RTCScene scene, RTCIntersectContext* context, const Camera& cam,
-                  const PixelRect& rect, OnHit&& on_hit) {
+// on_packet(rays, valid, r0, c0) after each rtcIntersect16: lane k is the pixel
+// (r0 + k / 4, c0 + k % 4), cast when valid[k] != 0, hit when its geomID is valid. The
+// direction is R_WC (lx, ly, 1), not normalised, so t is the camera-space depth z of the hit;
+// the ray id is the pixel's index row * width + col, so intersection filters know the pixel.
+// on_packet may recast the packet (it owns `rays` until it returns).
+template <class OnPacket>
+void trace_pixel_packets(RTCScene scene, RTCIntersectContext* context, const Camera& cam,
+                         const PixelRect& rect, OnPacket&& on_packet) {
   const Eigen::Matrix3f R_WC = cam.X_WC.linear();
   const Eigen::Vector3f c_W = cam.centre_W();
   const float inv_fx = 1.f / cam.K.fx, inv_fy = 1.f / cam.K.fy;
   constexpr int kLanes = kPacketSide * kPacketSide;
-  RTCRayHit16 rh;  // RTC_ALIGN(64) by declaration
+  RTCRayHit16 rh;                 // RTC_ALIGN(64) by declaration
   alignas(64) int valid[kLanes];  // Embree wants the mask aligned like the packet
   for (int r0 = rect.row0; r0 < rect.row1; r0 += kPacketSide) {
     for (int c0 = rect.col0; c0 < rect.col1; c0 += kPacketSide) {
@@ -170,13 +208,24 @@ void trace_pixels(RTCScene scene, RTCIntersectContext* context, const Camera& ca
         rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
       }
       rtcIntersect16(valid, scene, context, &rh);
-      for (int k = 0; k < kLanes; ++k) {
-        if (valid[k] == 0 || rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) continue;
-        on_hit(r0 + k / kPacketSide, c0 + k % kPacketSide, rh.ray.tfar[k], rh.hit.geomID[k],
-               rh.hit.primID[k]);
-      }
+      on_packet(rh, valid, r0, c0);
     }
   }
+}
+
+// trace_pixel_packets, calling on_hit(row, col, t, geomID, primID) for each pixel whose ray hit.
+template <class OnHit>
+void trace_pixels(RTCScene scene, RTCIntersectContext* context, const Camera& cam,
+                  const PixelRect& rect, OnHit&& on_hit) {
+  trace_pixel_packets(scene, context, cam, rect,
+                      [&](const RTCRayHit16& rh, const int* valid, int r0, int c0) {
+                        for (int k = 0; k < kPacketSide * kPacketSide; ++k) {
+                          if (valid[k] == 0 || rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID)
+                            continue;
+                          on_hit(r0 + k / kPacketSide, c0 + k % kPacketSide, rh.ray.tfar[k],
+                                 rh.hit.geomID[k], rh.hit.primID[k]);
+                        }
+                      });
 }
 
 }  // namespace partgrasp::detail

@@ -53,8 +53,7 @@ bool is_gzip(std::string_view bytes) {
          static_cast<unsigned char>(bytes[1]) == 0x8b;
 }
 
-std::string gunzip_bytes(std::string_view gz, const std::string& name,
-                         std::uint64_t max_inflated) {
+std::string gunzip_bytes(std::string_view gz, const std::string& name, std::uint64_t max_inflated) {
   const auto* base = reinterpret_cast<const unsigned char*>(gz.data());
   const std::size_t total = gz.size();
   std::string out;
@@ -144,8 +143,9 @@ std::string read_file_bytes(const fs::path& path, std::uint64_t max_inflated) {
   if (size < 0) throw ParseError(name, 0, "cannot open the file: its size is unknown");
   std::string bytes(static_cast<std::size_t>(size), '\0');
   if (size > 0 && !in.read(bytes.data(), size))
-    throw ParseError(name, 0, "cannot read the file (read " + std::to_string(in.gcount()) +
-                                  " of " + std::to_string(size) + " bytes)");
+    throw ParseError(name, 0,
+                     "cannot read the file (read " + std::to_string(in.gcount()) + " of " +
+                         std::to_string(size) + " bytes)");
   if (is_gzip(bytes)) return gunzip_bytes(bytes, name, max_inflated);
   return bytes;
 }
@@ -226,7 +226,9 @@ bool LineCursor::next_content(std::string_view& line, char comment) {
   return false;
 }
 
-void LineCursor::fail(const std::string& what) const { throw ParseError(file_, line_, what); }
+void LineCursor::fail(const std::string& what) const {
+  throw ParseError(file_, line_, what);
+}
 
 // ---- Tokens ----------------------------------------------------------------------------------
 

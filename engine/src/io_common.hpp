@@ -4,6 +4,7 @@
 #include <charconv>
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <string>
 #include <string_view>
 
@@ -32,6 +33,15 @@ inline void append_number(std::string& out, float v) {
 inline void append_number(std::string& out, std::int64_t v) {
   char buf[24];
   out.append(buf, std::to_chars(buf, buf + sizeof buf, v).ptr);
+}
+
+// A double as float, with values beyond the float range (where the conversion is undefined)
+// turned into infinities of their sign so that finiteness checks catch them.
+inline float to_float(double v) {
+  constexpr double kMax = 3.4028234663852886e38;  // FLT_MAX
+  if (v > kMax) return std::numeric_limits<float>::infinity();
+  if (v < -kMax) return -std::numeric_limits<float>::infinity();
+  return static_cast<float>(v);  // NaN stays NaN
 }
 
 // "nan", "inf", "-inf" for messages naming a non-finite value.

@@ -347,7 +347,7 @@ TriMesh parse_ply_mesh(std::string_view bytes, const std::string& name) {
       mesh.vertices.resize(n);
       for (std::size_t i = 0; i < n; ++i)
         for (int a = 0; a < 3; ++a) {
-          const float v = static_cast<float>(d.columns[a][i]);
+          const float v = detail::to_float(d.columns[a][i]);
           if (!std::isfinite(v))
             d.fail(static_cast<std::int64_t>(i), std::string(kAxis[a]) + " is " +
                                                      describe_float(d.columns[a][i]) +

@@ -8,6 +8,7 @@
 #include <pcl/kdtree/kdtree_flann.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <Eigen/Geometry>
 
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/engine/pcl_convert.hpp"
@@ -115,41 +116,41 @@ SurfelSamples sample_surfels_with_faces(const TriMesh& mesh, std::size_t count, 
   const float radius =
       static_cast<float>(kappa * std::sqrt(total / (std::numbers::pi * double(count))));
 
-  tbb::parallel_for(
-      tbb::blocked_range<std::size_t>(0, count), [&](const tbb::blocked_range<std::size_t>& range) {
-        for (std::size_t i = range.begin(); i != range.end(); ++i) {
-          SampleRandom random(seed, i);
-          // Face with probability area / total: the first face whose cumulative area exceeds x.
-          const double x = random.uniform() * total;
-          auto face = static_cast<std::int32_t>(
-              std::upper_bound(cumulative.begin(), cumulative.end(), x) - cumulative.begin());
-          if (face >= static_cast<std::int32_t>(F)) face = last_positive;  // x rounded up to total
-          // Uniform point on the triangle: with s = sqrt(u1), the weights (1 − s, s(1 − u2), s·u2).
-          const double s = std::sqrt(random.uniform()), u2 = random.uniform();
-          const double w[3] = {1.0 - s, s * (1.0 - u2), s * u2};
-          const Eigen::Vector3d p = w[0] * corner(mesh, face, 0) + w[1] * corner(mesh, face, 1) +
-                                    w[2] * corner(mesh, face, 2);
+  auto draw = [&](std::size_t i) {
+    SampleRandom random(seed, i);
+    // Face with probability area / total: the first face whose cumulative area exceeds x.
+    const double x = random.uniform() * total;
+    auto face = static_cast<std::int32_t>(
+        std::upper_bound(cumulative.begin(), cumulative.end(), x) - cumulative.begin());
+    if (face >= static_cast<std::int32_t>(F)) face = last_positive;  // x rounded up to total
+    // Uniform point on the triangle: with s = sqrt(u1), the weights (1 − s, s(1 − u2), s·u2).
+    const double s = std::sqrt(random.uniform()), u2 = random.uniform();
+    const double w[3] = {1.0 - s, s * (1.0 - u2), s * u2};
+    const Eigen::Vector3d p =
+        w[0] * corner(mesh, face, 0) + w[1] * corner(mesh, face, 1) + w[2] * corner(mesh, face, 2);
 
-          out.faces[i] = face;
-          cloud.position_matrix().col(Eigen::Index(i)) = p.cast<float>();
-          cloud.normal_matrix().col(Eigen::Index(i)) = face_normal[face];
-          cloud.radii[i] = radius;
-          const auto& f = mesh.faces[face];
-          if (face_labelled) {
-            cloud.labels[i] = mesh.face_labels[face];
-          } else if (vertex_labelled) {
-            const int nearest = w[0] >= w[1] && w[0] >= w[2] ? 0 : (w[1] >= w[2] ? 1 : 2);
-            cloud.labels[i] = mesh.vertex_labels[f[nearest]];
-          }
-          if (coloured)
-            for (int c = 0; c < 3; ++c) {
-              double v = 0.0;
-              for (int k = 0; k < 3; ++k) v += w[k] * mesh.vertex_colors[3 * f[k] + c];
-              cloud.colors[3 * i + c] =
-                  static_cast<std::uint8_t>(std::clamp(std::lround(v), 0l, 255l));
-            }
-        }
-      });
+    out.faces[i] = face;
+    cloud.position_matrix().col(Eigen::Index(i)) = p.cast<float>();
+    cloud.normal_matrix().col(Eigen::Index(i)) = face_normal[face];
+    cloud.radii[i] = radius;
+    const auto& f = mesh.faces[face];
+    if (face_labelled) {
+      cloud.labels[i] = mesh.face_labels[face];
+    } else if (vertex_labelled) {
+      const int dominant = w[0] >= w[1] && w[0] >= w[2] ? 0 : (w[1] >= w[2] ? 1 : 2);
+      cloud.labels[i] = mesh.vertex_labels[f[dominant]];
+    }
+    if (!coloured) return;
+    for (int c = 0; c < 3; ++c) {
+      double v = 0.0;
+      for (int k = 0; k < 3; ++k) v += w[k] * mesh.vertex_colors[3 * f[k] + c];
+      cloud.colors[3 * i + c] = static_cast<std::uint8_t>(std::clamp(std::lround(v), 0l, 255l));
+    }
+  };
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count),
+                    [&](const tbb::blocked_range<std::size_t>& range) {
+                      for (std::size_t i = range.begin(); i != range.end(); ++i) draw(i);
+                    });
   return out;
 }
 

@@ -53,7 +53,7 @@ Header parse_header(std::string_view bytes, const std::string& file);
 // The requested properties of one element, read in full. Values are widened to double, which
 // holds every PLY type exactly (float64 as is).
 struct ElementData {
-  std::string element;                       // its name, for messages
+  std::string element;  // its name, for messages
   std::int64_t count = 0;
   std::vector<std::vector<double>> columns;  // one per requested scalar (empty if not present)
   std::vector<std::uint64_t> list_offsets;   // count + 1 when a list was requested
@@ -85,8 +85,8 @@ class BodyReader {
   std::string_view bytes_;
   const Header& header_;
   std::string file_;
-  std::size_t pos_;      // binary: next byte
-  std::int64_t line_;    // ascii: last line read
+  std::size_t pos_;    // binary: next byte
+  std::int64_t line_;  // ascii: last line read
   int next_element_ = 0;
 };
 

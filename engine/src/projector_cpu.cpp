@@ -56,6 +56,69 @@ struct SoaCloud {
   }
 };
 
+// out = R in + t for three SoA planes (a plain loop the compiler vectorises).
+[[gnu::noinline]] void rotate_planes(float r00, float r01, float r02, float r10, float r11,
+                                     float r12, float r20, float r21, float r22, float t0,
+                                     float t1, float t2, const float* __restrict ix,
+                                     const float* __restrict iy, const float* __restrict iz,
+                                     float* __restrict ox, float* __restrict oy,
+                                     float* __restrict oz, std::size_t n) {
+  for (std::size_t j = 0; j < n; ++j) {
+    ox[j] = r00 * ix[j] + r01 * iy[j] + r02 * iz[j] + t0;
+    oy[j] = r10 * ix[j] + r11 * iy[j] + r12 * iz[j] + t1;
+    oz[j] = r20 * ix[j] + r21 * iy[j] + r22 * iz[j] + t2;
+  }
+}
+
+// Culling (step 1) and the footprint bounds (step 2) of every surfel, in one branch-free loop
+// the compiler vectorises. A culled surfel gets u_lo > u_hi.
+[[gnu::noinline]] void compute_footprints(
+    const float* __restrict ix, const float* __restrict iy, const float* __restrict iz,
+    const float* __restrict inx, const float* __restrict iny, const float* __restrict inz,
+    const float* __restrict ir, float* __restrict o_ulo, float* __restrict o_uhi,
+    float* __restrict o_vlo, float* __restrict o_vhi, float* __restrict o_zmin, std::size_t n,
+    const Intrinsics& K, float near, float far, bool back_face) {
+  const float fx = K.fx, fy = K.fy, cx = K.cx, cy = K.cy;
+  // Back-face culling keeps cos < -0.01, otherwise |cos| > 0.01: as -sign * cos > 0.01 with
+  // the sign folded into one multiply (sign 0 selects |cos|).
+  const float cull_sign = back_face ? 1.f : 0.f;
+  for (std::size_t j = 0; j < n; ++j) {
+    const float px = ix[j], py = iy[j], pz = iz[j], qx = inx[j], qy = iny[j], qz = inz[j];
+    const float r = ir[j];
+    // Culling, as surfel_culled() (projector.cpp) states it: normalised cos(p, n) (Q4).
+    const float pn = px * qx + py * qy + pz * qz;
+    const float cos_view =
+        pn / std::sqrt((px * px + py * py + pz * pz) * (qx * qx + qy * qy + qz * qz));
+    const float facing = cull_sign > 0.f ? -cos_view : std::fabs(cos_view);
+    const bool kept = (pz > 0.f) & (pz >= near) & (pz <= far) & (facing > 0.01f);
+    // The square of side 2 r f / z around the projected centre (step 2) ...
+    const float inv_z = 1.f / pz;
+    const float u0 = fx * px * inv_z + cx, v0 = fy * py * inv_z + cy;
+    float ul = u0 - r * fx * inv_z, uh = u0 + r * fx * inv_z;
+    float vl = v0 - r * fy * inv_z, vh = v0 + r * fy * inv_z;
+    // ... clipped to a conservative bound of the disc's image: a disc point differs from the
+    // centre by at most r sqrt(1 - n_k^2) along axis k, so x/z lies between the extreme
+    // ratios. Pixels outside would fail step 3 anyway; the margin of 1 px absorbs rounding.
+    const float ex = r * std::sqrt(std::max(0.f, 1.f - qx * qx));
+    const float ey = r * std::sqrt(std::max(0.f, 1.f - qy * qy));
+    const float ez = r * std::sqrt(std::max(0.f, 1.f - qz * qz));
+    const float z0 = pz - ez, z1 = pz + ez;
+    const float inv_z0 = 1.f / z0, inv_z1 = 1.f / z1;
+    const bool bounded = z0 > 0.f;
+    const float ax0 = std::min((px - ex) * inv_z0, (px - ex) * inv_z1);
+    const float ax1 = std::max((px + ex) * inv_z0, (px + ex) * inv_z1);
+    const float ay0 = std::min((py - ey) * inv_z0, (py - ey) * inv_z1);
+    const float ay1 = std::max((py + ey) * inv_z0, (py + ey) * inv_z1);
+    ul = bounded ? std::max(ul, fx * ax0 + cx - 1.f) : ul;
+    uh = bounded ? std::min(uh, fx * ax1 + cx + 1.f) : uh;
+    vl = bounded ? std::max(vl, fy * ay0 + cy - 1.f) : vl;
+    vh = bounded ? std::min(vh, fy * ay1 + cy + 1.f) : vh;
+    o_ulo[j] = kept ? ul : 1.f, o_uhi[j] = kept ? uh : -1.f;  // u_lo > u_hi: culled
+    o_vlo[j] = vl, o_vhi[j] = vh;
+    o_zmin[j] = z0;  // no point of the disc is nearer
+  }
+}
+
 // Conservative far bounds of 8x8 pixel tiles of one band, for skipping surfels hidden behind
 // what is already drawn. A tile's bound is +inf while any of its pixels is empty; once full it
 // is the exact largest depth, recomputed lazily after writes.
@@ -163,51 +226,20 @@ struct ViewScratch {
     const Eigen::Isometry3f X_CW = cam.X_CW();
     const Eigen::Matrix3f R = X_CW.linear();
     const Eigen::Vector3f t = X_CW.translation();
-    const float fx = cam.K.fx, fy = cam.K.fy, cx = cam.K.cx, cy = cam.K.cy;
+    const float fx = cam.K.fx, cx = cam.K.cx;
     const float near = opt.near_clip, far = opt.far_clip;
     const bool back_face = opt.back_face_culling;
-    // Plain loops over SoA planes without calls or early exits: these vectorise.
-    for (std::size_t j = 0; j < n; ++j) {
-      x[j] = R(0, 0) * s.x[j] + R(0, 1) * s.y[j] + R(0, 2) * s.z[j] + t.x();
-      y[j] = R(1, 0) * s.x[j] + R(1, 1) * s.y[j] + R(1, 2) * s.z[j] + t.y();
-      z[j] = R(2, 0) * s.x[j] + R(2, 1) * s.y[j] + R(2, 2) * s.z[j] + t.z();
-      nx[j] = R(0, 0) * s.nx[j] + R(0, 1) * s.ny[j] + R(0, 2) * s.nz[j];
-      ny[j] = R(1, 0) * s.nx[j] + R(1, 1) * s.ny[j] + R(1, 2) * s.nz[j];
-      nz[j] = R(2, 0) * s.nx[j] + R(2, 1) * s.ny[j] + R(2, 2) * s.nz[j];
-    }
-    for (std::size_t j = 0; j < n; ++j) {
-      const float px = x[j], py = y[j], pz = z[j], qx = nx[j], qy = ny[j], qz = nz[j], r = s.r[j];
-      // Culling, as surfel_culled() (projector.cpp) states it: normalised cos(p, n) (Q4).
-      const float pn = px * qx + py * qy + pz * qz;
-      const float cos_view = pn / std::sqrt((px * px + py * py + pz * pz) * (qx * qx + qy * qy + qz * qz));
-      const bool culled = !(pz > 0.f) || pz < near || pz > far ||
-                          (back_face ? !(-cos_view > 0.01f) : !(std::fabs(cos_view) > 0.01f));
-      // The square of side 2 r f / z around the projected centre (step 2) ...
-      const float inv_z = 1.f / pz;
-      const float u0 = fx * px * inv_z + cx, v0 = fy * py * inv_z + cy;
-      float ul = u0 - r * fx * inv_z, uh = u0 + r * fx * inv_z;
-      float vl = v0 - r * fy * inv_z, vh = v0 + r * fy * inv_z;
-      // ... clipped to a conservative bound of the disc's image: a disc point differs from the
-      // centre by at most r sqrt(1 - n_k^2) along axis k, so x/z lies between the extreme
-      // ratios. Pixels outside would fail step 3 anyway; the margin of 1 px absorbs rounding.
-      const float ex = r * std::sqrt(std::max(0.f, 1.f - qx * qx));
-      const float ey = r * std::sqrt(std::max(0.f, 1.f - qy * qy));
-      const float ez = r * std::sqrt(std::max(0.f, 1.f - qz * qz));
-      const float z0 = pz - ez, z1 = pz + ez;
-      const float inv_z0 = 1.f / z0, inv_z1 = 1.f / z1;
-      const bool bounded = z0 > 0.f;
-      const float ax0 = std::min((px - ex) * inv_z0, (px - ex) * inv_z1);
-      const float ax1 = std::max((px + ex) * inv_z0, (px + ex) * inv_z1);
-      const float ay0 = std::min((py - ey) * inv_z0, (py - ey) * inv_z1);
-      const float ay1 = std::max((py + ey) * inv_z0, (py + ey) * inv_z1);
-      ul = bounded ? std::max(ul, fx * ax0 + cx - 1.f) : ul;
-      uh = bounded ? std::min(uh, fx * ax1 + cx + 1.f) : uh;
-      vl = bounded ? std::max(vl, fy * ay0 + cy - 1.f) : vl;
-      vh = bounded ? std::min(vh, fy * ay1 + cy + 1.f) : vh;
-      u_lo[j] = culled ? 1.f : ul, u_hi[j] = culled ? -1.f : uh;
-      v_lo[j] = vl, v_hi[j] = vh;
-      z_min[j] = z0;  // no point of the disc is nearer
-    }
+    // Plain loops over restrict-qualified planes, without calls or branches: these vectorise.
+    const float r00 = R(0, 0), r01 = R(0, 1), r02 = R(0, 2), r10 = R(1, 0), r11 = R(1, 1),
+                r12 = R(1, 2), r20 = R(2, 0), r21 = R(2, 1), r22 = R(2, 2);
+    const float t0 = t.x(), t1 = t.y(), t2 = t.z();
+    rotate_planes(r00, r01, r02, r10, r11, r12, r20, r21, r22, t0, t1, t2, s.x.data(), s.y.data(),
+                  s.z.data(), x.data(), y.data(), z.data(), n);
+    rotate_planes(r00, r01, r02, r10, r11, r12, r20, r21, r22, 0.f, 0.f, 0.f, s.nx.data(),
+                  s.ny.data(), s.nz.data(), nx.data(), ny.data(), nz.data(), n);
+    compute_footprints(x.data(), y.data(), z.data(), nx.data(), ny.data(), nz.data(), s.r.data(),
+                       u_lo.data(), u_hi.data(), v_lo.data(), v_hi.data(), z_min.data(), n, cam.K,
+                       near, far, back_face);
     // Camera-frame ray x per column, with 3 spare entries for the 4-wide path.
     lx.resize(cam.K.width + 3);
     for (int col = 0; col < cam.K.width + 3; ++col) lx[col] = (col + 0.5f - cx) / fx;

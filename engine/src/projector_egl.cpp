@@ -5,11 +5,15 @@
 //   surfel_culled() and otherwise places the quad on the pixel edges of the CPU's footprint
 //   (the pixels whose centres lie in the square of side 2 r f / z, step 2), so the rasteriser
 //   visits exactly the CPU's candidate pixels.
-// - The fragment shader repeats the CPU's ray-disc test for the pixel-centre ray (step 3),
-//   writes the surfel index to an R32I attachment and q_z * 2^-e to a 32-bit float depth
-//   attachment tested with GL_LESS (step 4). Scaling by a power of two is exact, so the depth
-//   test compares the CPU's q_z values bit for bit, equal depths go to the lower index (GL
-//   keeps primitive order within a draw), and the depth read back is q_z itself.
+// - The fragment shader repeats the CPU's ray-disc test for the pixel-centre ray (step 3) with
+//   the CPU's float operations in the CPU's order, so q_z comes out the same.
+// - Step 4 with the CPU's tie rule: a pixel shows, among the surfels within a relative
+//   kDepthTieTolerance of its nearest q_z, the lowest index. Two passes per view: pass 0 keeps
+//   the nearest q_z with GL_LESS in a 32-bit float depth buffer; pass 1 lets only the surfels
+//   within the tolerance of it through, and a constant fragment depth with GL_LESS keeps the
+//   first of them drawn, which is the lowest index (instances go in index order and GL keeps
+//   primitive order). Pass 1 writes the index (R32I) and q_z itself (R32F). Depths are scaled
+//   by 2^-e into [0, 1) for the depth buffer: exact, so no precision is lost to a near/far map.
 // - Every view of a call is one layer of two 2D array textures; the cloud is uploaded once per
 //   call and the layers are read back once at the end (in chunks when they would need more than
 //   kMaxTargetBytes). Mask and label planes are filled from the index plane on the host.
@@ -22,11 +26,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <limits>
 #include <map>
 #include <mutex>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <tbb/blocked_range.h>
@@ -40,8 +46,12 @@ namespace partgrasp {
 namespace detail {
 namespace {
 
-// Render targets of one chunk of views stay below this (index + depth planes together).
+// Output layers of one chunk of views stay below this (index + depth planes together).
 constexpr std::size_t kMaxTargetBytes = std::size_t(256) << 20;
+// kDepthTieTolerance (projector_backends.hpp), shared with the other backends: surfels whose depths
+// differ by less count as tied and the lower index is shown, so coplanar overlapping discs,
+// whose depths differ only by float rounding, show the same surfel on every backend.
+constexpr float kDepthNear = 1.f + kDepthTieTolerance;
 // The reference's grazing-ray rejection, as in projector_cpu.cpp: a pixel whose ray meets the
 // disc at |cos| < 0.05 is not covered (spec §1.5 step 3).
 constexpr float kMinRayCos = 0.05f;
@@ -56,57 +66,26 @@ std::string hex(unsigned value) {
 }
 
 std::string egl_error_text(EGLint code) {
-  const char* name = nullptr;
-  switch (code) {
-    case EGL_SUCCESS:
-      name = "EGL_SUCCESS";
-      break;
-    case EGL_NOT_INITIALIZED:
-      name = "EGL_NOT_INITIALIZED";
-      break;
-    case EGL_BAD_ACCESS:
-      name = "EGL_BAD_ACCESS";
-      break;
-    case EGL_BAD_ALLOC:
-      name = "EGL_BAD_ALLOC";
-      break;
-    case EGL_BAD_ATTRIBUTE:
-      name = "EGL_BAD_ATTRIBUTE";
-      break;
-    case EGL_BAD_CONFIG:
-      name = "EGL_BAD_CONFIG";
-      break;
-    case EGL_BAD_CONTEXT:
-      name = "EGL_BAD_CONTEXT";
-      break;
-    case EGL_BAD_CURRENT_SURFACE:
-      name = "EGL_BAD_CURRENT_SURFACE";
-      break;
-    case EGL_BAD_DISPLAY:
-      name = "EGL_BAD_DISPLAY";
-      break;
-    case EGL_BAD_MATCH:
-      name = "EGL_BAD_MATCH";
-      break;
-    case EGL_BAD_NATIVE_PIXMAP:
-      name = "EGL_BAD_NATIVE_PIXMAP";
-      break;
-    case EGL_BAD_NATIVE_WINDOW:
-      name = "EGL_BAD_NATIVE_WINDOW";
-      break;
-    case EGL_BAD_PARAMETER:
-      name = "EGL_BAD_PARAMETER";
-      break;
-    case EGL_BAD_SURFACE:
-      name = "EGL_BAD_SURFACE";
-      break;
-    case EGL_CONTEXT_LOST:
-      name = "EGL_CONTEXT_LOST";
-      break;
-    default:
-      break;
-  }
-  return name ? std::string(name) + " (" + hex(unsigned(code)) + ")" : hex(unsigned(code));
+  static constexpr std::pair<EGLint, const char*> kNames[] = {
+      {EGL_SUCCESS, "EGL_SUCCESS"},
+      {EGL_NOT_INITIALIZED, "EGL_NOT_INITIALIZED"},
+      {EGL_BAD_ACCESS, "EGL_BAD_ACCESS"},
+      {EGL_BAD_ALLOC, "EGL_BAD_ALLOC"},
+      {EGL_BAD_ATTRIBUTE, "EGL_BAD_ATTRIBUTE"},
+      {EGL_BAD_CONFIG, "EGL_BAD_CONFIG"},
+      {EGL_BAD_CONTEXT, "EGL_BAD_CONTEXT"},
+      {EGL_BAD_CURRENT_SURFACE, "EGL_BAD_CURRENT_SURFACE"},
+      {EGL_BAD_DISPLAY, "EGL_BAD_DISPLAY"},
+      {EGL_BAD_MATCH, "EGL_BAD_MATCH"},
+      {EGL_BAD_NATIVE_PIXMAP, "EGL_BAD_NATIVE_PIXMAP"},
+      {EGL_BAD_NATIVE_WINDOW, "EGL_BAD_NATIVE_WINDOW"},
+      {EGL_BAD_PARAMETER, "EGL_BAD_PARAMETER"},
+      {EGL_BAD_SURFACE, "EGL_BAD_SURFACE"},
+      {EGL_CONTEXT_LOST, "EGL_CONTEXT_LOST"},
+  };
+  for (const auto& [value, name] : kNames)
+    if (value == code) return std::string(name) + " (" + hex(unsigned(code)) + ")";
+  return hex(unsigned(code));
 }
 
 // "egl: <call> failed: EGL_BAD_MATCH (0x3009)", with the calling thread's last EGL error.
@@ -204,6 +183,9 @@ class DisplayUsers {
   X(PFNGLGENTEXTURESPROC, GenTextures)                         \
   X(PFNGLBINDTEXTUREPROC, BindTexture)                         \
   X(PFNGLTEXSTORAGE3DPROC, TexStorage3D)                       \
+  X(PFNGLTEXSTORAGE2DPROC, TexStorage2D)                       \
+  X(PFNGLACTIVETEXTUREPROC, ActiveTexture)                     \
+  X(PFNGLFRAMEBUFFERTEXTUREPROC, FramebufferTexture)           \
   X(PFNGLTEXPARAMETERIPROC, TexParameteri)                     \
   X(PFNGLDELETETEXTURESPROC, DeleteTextures)                   \
   X(PFNGLGENFRAMEBUFFERSPROC, GenFramebuffers)                 \
@@ -273,7 +255,7 @@ struct PlatformCandidate {
   EGLenum platform = EGL_PLATFORM_SURFACELESS_MESA;
   EGLDeviceEXT device = EGL_NO_DEVICE_EXT;
   int device_index = -1;
-  std::string description;  // for messages: "surfaceless", "device 1 (EGL_NV_device_cuda)"
+  std::string description;  // for messages: "surfaceless", "device 1 (NVIDIA)"
 };
 
 // Makes `context` current on the calling thread for the scope's life, then restores what was
@@ -346,7 +328,9 @@ class EglContext {
       try {
         return std::unique_ptr<EglContext>(new EglContext(candidate));
       } catch (const Unavailable& e) {
-        failures.push_back(candidate.description + ": " + e.what());
+        std::string_view why = e.what();
+        if (why.starts_with("egl: ")) why.remove_prefix(5);
+        failures.push_back(candidate.description + ": " + std::string(why));
       }
     }
     std::string message = "egl: no OpenGL 4.5 core context could be made";
@@ -515,9 +499,9 @@ class EglContext {
 
 // ---------------------------------------------------------------------------------------------
 // Shaders. The arithmetic is written out in the CPU splatter's order and marked `precise`, so
-// the compiler neither fuses nor reorders it and each value is rounded where the CPU rounds it:
-// then coplanar, overlapping discs (a table top) break their near-ties the same way. GLSL's
-// division may still differ from IEEE by an ulp on some GPUs.
+// the compiler neither fuses nor reorders it and each value is rounded where the CPU rounds it
+// (bit for bit on llvmpipe). GPUs whose division is off by an ulp change q_z by far less than
+// the tie tolerance, so they still show the same surfels.
 
 constexpr const char* kVertexShader = R"glsl(#version 450 core
 layout(location = 0) in vec3 a_position_W;
@@ -556,7 +540,6 @@ vec3 transform(mat3 R, vec3 t, vec3 a) {
 
 void main() {
   v_index = gl_InstanceID;
-  if (u_back_face_culling > 100) { gl_Position = vec4(2.0, 2.0, 2.0, 1.0); return; }
   // Culled surfels put all four corners outside the clip volume: nothing is rasterised.
   gl_Position = vec4(2.0, 2.0, 2.0, 1.0);
 
@@ -614,8 +597,12 @@ uniform vec2 u_c;
 uniform vec2 u_inv_f;
 uniform float u_min_cos2;     // 0.05^2, rounded on the host as the CPU rounds it
 uniform float u_depth_scale;  // 2^-e with every q_z of this view below 2^e
+uniform int u_pass;           // 0: the nearest depth; 1: the lowest index near it
+uniform float u_depth_near;   // 1 + the tie tolerance
+uniform sampler2D u_nearest;  // pass 0's depth buffer, read in pass 1
 
 layout(location = 0) out int o_index;
+layout(location = 1) out float o_depth;
 
 void main() {
   // Step 3: the pixel-centre ray l = (lx, ly, 1); gl_FragCoord.xy is (col + 0.5, row + 0.5).
@@ -635,9 +622,20 @@ void main() {
   precise float dz = t - p.z;
   precise float d2 = dx * dx + dy * dy + dz * dz;
   if (!(d2 <= v_r2)) discard;
-  // Step 4: q_z = t, scaled exactly by a power of two into [0, 1) for GL_LESS.
+
+  // Step 4. q_z = t, scaled exactly by a power of two into [0, 1).
+  precise float d = t * u_depth_scale;
   o_index = v_index;
-  gl_FragDepth = min(t * u_depth_scale, 0.99999994);
+  o_depth = t;
+  if (u_pass == 0) {
+    gl_FragDepth = min(d, 0.99999994);  // GL_LESS keeps the nearest q_z
+    return;
+  }
+  // Pass 1: only surfels within the tolerance of the nearest take part, and a constant depth
+  // with GL_LESS lets the first of them drawn, the lowest index, keep the pixel.
+  precise float near_bound = texelFetch(u_nearest, ivec2(gl_FragCoord.xy), 0).r * u_depth_near;
+  if (!(d <= near_bound)) discard;
+  gl_FragDepth = 0.0;
 }
 )glsl";
 
@@ -708,9 +706,12 @@ class EglProjector final : public Projector {
     program_ = link_program(gl);
     for (int u = 0; u < int(Uniform::count); ++u)
       uniform_[u] = gl.GetUniformLocation(program_, kUniformNames[u]);
+    gl.UseProgram(program_);
+    gl.Uniform1i(loc(Uniform::nearest), 0);  // texture unit 0
+    gl.UseProgram(0);
     gl.GenVertexArrays(1, &vertex_array_);
     gl.GenBuffers(3, buffers_);
-    gl.GenFramebuffers(1, &framebuffer_);
+    gl.GenFramebuffers(2, framebuffers_);
     gl.GetIntegerv(GL_MAX_ARRAY_TEXTURE_LAYERS, &max_layers_);
     GLint texture_size = 0, fb_width = 0, fb_height = 0, viewport[2] = {0, 0};
     gl.GetIntegerv(GL_MAX_TEXTURE_SIZE, &texture_size);
@@ -731,7 +732,7 @@ class EglProjector final : public Projector {
     }
     gl.BindBuffer(GL_ARRAY_BUFFER, 0);
     gl.BindVertexArray(0);
-    gl.check("creating the shader program, vertex array and framebuffer");
+    gl.check("creating the shader program, vertex array and framebuffers");
   }
 
   ~EglProjector() override {
@@ -740,7 +741,7 @@ class EglProjector final : public Projector {
       const CurrentScope current = context_->make_current();
       const GlApi& gl = context_->gl();
       release_targets();
-      gl.DeleteFramebuffers(1, &framebuffer_);
+      gl.DeleteFramebuffers(2, framebuffers_);
       gl.DeleteBuffers(3, buffers_);
       gl.DeleteVertexArrays(1, &vertex_array_);
       gl.DeleteProgram(program_);
@@ -769,9 +770,11 @@ class EglProjector final : public Projector {
     const float sphere_radius = box.half_diagonal() + max_radius * std::fabs(options.radius_scale);
     std::vector<int> depth_exponent(V);
     for (int v = 0; v < V; ++v) {
-      const float far = (cameras[v].X_CW() * box.centre()).z() + sphere_radius;
+      float far = (cameras[v].X_CW() * box.centre()).z() + sphere_radius;
+      if (!(far > 1e-30f)) far = 1e-30f;  // all behind the camera (or NaN): nothing is drawn
+      far = std::min(far, std::numeric_limits<float>::max());
       int e = 0;
-      std::frexp(std::max(far, 1e-30f), &e);
+      std::frexp(far, &e);
       depth_exponent[v] = e + 1;  // a factor of 2 to spare for rounding
     }
 
@@ -781,7 +784,7 @@ class EglProjector final : public Projector {
       render(cloud, cameras, options, depth_exponent, out);
     }
 
-    // Host side: depth back to q_z (exact), mask and label from the index plane.
+    // Host side: mask and label from the index plane; +inf depth where empty.
     const std::size_t ppv = out.pixels_per_view();
     tbb::parallel_for(0, V, [&](int v) {
       const std::size_t base = std::size_t(v) * ppv;
@@ -793,14 +796,11 @@ class EglProjector final : public Projector {
           continue;
         }
         out.mask[i] = 1;
-        out.depth[i] = std::ldexp(out.depth[i], depth_exponent[v]);
         if (!out.label.empty()) out.label[i] = static_cast<std::int16_t>(cloud.labels[j]);
       }
     });
     return out;
   }
-
-  const EglRendererInfo& info() const { return context_->info(); }
 
  private:
   enum class Uniform {
@@ -815,43 +815,75 @@ class EglProjector final : public Projector {
     inv_f,
     min_cos2,
     depth_scale,
+    pass,
+    depth_near,
+    nearest,
     count
   };
   static constexpr const char* kUniformNames[] = {
-      "u_R_CW",  "u_t_CW",         "u_f",          "u_c",
-      "u_size",  "u_radius_scale", "u_clip",       "u_back_face_culling",
-      "u_inv_f", "u_min_cos2",     "u_depth_scale"};
+      "u_R_CW",       "u_t_CW",         "u_f",           "u_c",
+      "u_size",       "u_radius_scale", "u_clip",        "u_back_face_culling",
+      "u_inv_f",      "u_min_cos2",     "u_depth_scale", "u_pass",
+      "u_depth_near", "u_nearest"};
   GLint loc(Uniform u) const { return uniform_[int(u)]; }
 
-  // Index (R32I) and depth (32F) array textures of w x h x layers, reused across calls.
+  // The outputs, index (R32I) and q_z (R32F) array textures of w x h x layers, and one view's
+  // scratch depth buffers (nearest depth, first-candidate test), reused across calls.
   void ensure_targets(int w, int h, int layers) const {
     if (target_width_ == w && target_height_ == h && target_layers_ >= layers) return;
     release_targets();
     const GlApi& gl = context_->gl();
-    gl.GenTextures(2, targets_);
-    const GLenum formats[2] = {GL_R32I, GL_DEPTH_COMPONENT32F};
-    for (int k = 0; k < 2; ++k) {
-      gl.BindTexture(GL_TEXTURE_2D_ARRAY, targets_[k]);
-      gl.TexStorage3D(GL_TEXTURE_2D_ARRAY, 1, formats[k], w, h, layers);
-      gl.TexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
-      gl.TexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    gl.GenTextures(4, targets_);
+    const GLenum formats[4] = {GL_R32I, GL_R32F, GL_DEPTH_COMPONENT32F, GL_DEPTH_COMPONENT32F};
+    for (int k = 0; k < 4; ++k) {
+      const GLenum target = k < 2 ? GL_TEXTURE_2D_ARRAY : GL_TEXTURE_2D;
+      gl.BindTexture(target, targets_[k]);
+      if (k < 2) {
+        gl.TexStorage3D(target, 1, formats[k], w, h, layers);
+      } else {
+        gl.TexStorage2D(target, 1, formats[k], w, h);
+      }
+      gl.TexParameteri(target, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+      gl.TexParameteri(target, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+      gl.BindTexture(target, 0);
     }
-    gl.BindTexture(GL_TEXTURE_2D_ARRAY, 0);
     target_width_ = w;
     target_height_ = h;
     target_layers_ = layers;
+
+    // Pass 0 renders depth only; pass 1 the two outputs (layers attached per view).
+    gl.BindFramebuffer(GL_FRAMEBUFFER, framebuffers_[0]);
+    gl.FramebufferTexture(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, targets_[kNearest], 0);
+    const GLenum none = GL_NONE;
+    gl.DrawBuffers(1, &none);
+    check_framebuffer("depth-only");
+    gl.BindFramebuffer(GL_FRAMEBUFFER, framebuffers_[1]);
+    gl.FramebufferTexture(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, targets_[kFirst], 0);
+    gl.FramebufferTextureLayer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, targets_[kIndex], 0, 0);
+    gl.FramebufferTextureLayer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, targets_[kDepth], 0, 0);
+    const GLenum outputs[2] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
+    gl.DrawBuffers(2, outputs);
+    check_framebuffer("R32I + R32F + DEPTH_COMPONENT32F");
+    gl.BindFramebuffer(GL_FRAMEBUFFER, 0);
     gl.check("allocating the render targets");
+  }
+
+  void check_framebuffer(const char* what) const {
+    const GLenum status = context_->gl().CheckFramebufferStatus(GL_FRAMEBUFFER);
+    if (status != GL_FRAMEBUFFER_COMPLETE)
+      throw Unavailable(std::string("egl: the ") + what +
+                        " framebuffer is incomplete: " + hex(status));
   }
 
   void release_targets() const {
     if (target_layers_ == 0) return;
-    context_->gl().DeleteTextures(2, targets_);
-    targets_[0] = targets_[1] = 0;
+    context_->gl().DeleteTextures(4, targets_);
+    std::fill(std::begin(targets_), std::end(targets_), 0u);
     target_width_ = target_height_ = target_layers_ = 0;
   }
 
-  // Draws every view into its layer and reads index and scaled depth back into `out`.
-  // Runs with the context current and the mutex held.
+  // Draws every view into its layers and reads index and depth back into `out`. Runs with the
+  // context current and the mutex held.
   void render(const SurfelCloud& cloud, std::span<const Camera> cameras,
               const ProjectOptions& options, const std::vector<int>& depth_exponent,
               ImageBatch& out) const {
@@ -882,14 +914,12 @@ class EglProjector final : public Projector {
     gl.Uniform2f(loc(Uniform::clip),
                  finite_clip(options.near_clip, -std::numeric_limits<float>::max()),
                  finite_clip(options.far_clip, std::numeric_limits<float>::max()));
-    gl.Uniform1i(loc(Uniform::back_face_culling), (std::getenv("EXP_CULLALL") ? 1000 : (options.back_face_culling ? 1 : 0)));
+    gl.Uniform1i(loc(Uniform::back_face_culling), options.back_face_culling ? 1 : 0);
     const float min_ray_cos = kMinRayCos;
     gl.Uniform1f(loc(Uniform::min_cos2), min_ray_cos * min_ray_cos);
+    gl.Uniform1f(loc(Uniform::depth_near), kDepthNear);
 
     gl.BindVertexArray(vertex_array_);
-    gl.BindFramebuffer(GL_FRAMEBUFFER, framebuffer_);
-    const GLenum draw_buffer = GL_COLOR_ATTACHMENT0;
-    gl.DrawBuffers(1, &draw_buffer);
     gl.Viewport(0, 0, w, h);
     gl.Disable(GL_BLEND);
     gl.Disable(GL_CULL_FACE);
@@ -898,9 +928,12 @@ class EglProjector final : public Projector {
     gl.DepthFunc(GL_LESS);
     gl.DepthMask(GL_TRUE);
     gl.PixelStorei(GL_PACK_ALIGNMENT, 1);
+    gl.ActiveTexture(GL_TEXTURE0);
 
     const GLint empty_index[4] = {ImageBatch::kEmptyIndex, 0, 0, 0};
+    const GLfloat zero[4] = {0.f, 0.f, 0.f, 0.f};  // empty pixels' depth is set on the host
     const GLfloat far_depth = 1.f;
+    const GLsizei instances = GLsizei(cloud.size());
     for (int first = 0; first < V; first += chunk) {
       const int layers = std::min(chunk, V - first);
       ensure_targets(w, h, layers);
@@ -910,50 +943,62 @@ class EglProjector final : public Projector {
         gl.Uniform2f(loc(Uniform::f), cam.K.fx, cam.K.fy);
         gl.Uniform2f(loc(Uniform::c), cam.K.cx, cam.K.cy);
         gl.Uniform2f(loc(Uniform::inv_f), 1.f / cam.K.fx, 1.f / cam.K.fy);
-        gl.FramebufferTextureLayer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, targets_[0], 0, layer);
-        gl.FramebufferTextureLayer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, targets_[1], 0, layer);
-        if (layer == 0) {
-          const GLenum status = gl.CheckFramebufferStatus(GL_FRAMEBUFFER);
-          if (status != GL_FRAMEBUFFER_COMPLETE)
-            throw Unavailable("egl: the R32I + DEPTH_COMPONENT32F framebuffer is incomplete: " +
-                              hex(status));
-        }
-        gl.ClearBufferiv(GL_COLOR, 0, empty_index);
-        gl.ClearBufferfv(GL_DEPTH, 0, &far_depth);
-
         const Eigen::Isometry3f X_CW = cam.X_CW();
         const Eigen::Matrix3f R_CW = X_CW.linear();  // column-major, as GL expects
         const Eigen::Vector3f t_CW = X_CW.translation();
         gl.UniformMatrix3fv(loc(Uniform::R_CW), 1, GL_FALSE, R_CW.data());
         gl.Uniform3f(loc(Uniform::t_CW), t_CW.x(), t_CW.y(), t_CW.z());
         gl.Uniform1f(loc(Uniform::depth_scale), std::ldexp(1.f, -depth_exponent[first + layer]));
-        // Instances in index order: GL keeps primitive order, so GL_LESS ties go to the lower
-        // index (step 4).
-        gl.DrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, GLsizei(cloud.size()));
+
+        // Pass 0: the nearest q_z of each pixel (step 4's z-buffer).
+        gl.BindTexture(GL_TEXTURE_2D, 0);  // not sampled while it is the depth attachment
+        gl.BindFramebuffer(GL_FRAMEBUFFER, framebuffers_[0]);
+        gl.ClearBufferfv(GL_DEPTH, 0, &far_depth);
+        gl.Uniform1i(loc(Uniform::pass), 0);
+        gl.DrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, instances);
+
+        // Pass 1: among the surfels within the tolerance of that depth, the lowest index.
+        // Instances go in index order and GL keeps primitive order, so the first candidate
+        // drawn is the lowest index.
+        gl.BindFramebuffer(GL_FRAMEBUFFER, framebuffers_[1]);
+        gl.FramebufferTextureLayer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, targets_[kIndex], 0,
+                                   layer);
+        gl.FramebufferTextureLayer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, targets_[kDepth], 0,
+                                   layer);
+        gl.ClearBufferiv(GL_COLOR, 0, empty_index);
+        gl.ClearBufferfv(GL_COLOR, 1, zero);
+        gl.ClearBufferfv(GL_DEPTH, 0, &far_depth);
+        gl.BindTexture(GL_TEXTURE_2D, targets_[kNearest]);
+        gl.Uniform1i(loc(Uniform::pass), 1);
+        gl.DrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, instances);
       }
       gl.check("drawing the views");
 
       // One read-back per plane for the whole chunk, straight into the batch.
       const std::size_t offset = std::size_t(first) * ppv, count = std::size_t(layers) * ppv;
-      gl.GetTextureSubImage(targets_[0], 0, 0, 0, 0, w, h, layers, GL_RED_INTEGER, GL_INT,
+      gl.GetTextureSubImage(targets_[kIndex], 0, 0, 0, 0, w, h, layers, GL_RED_INTEGER, GL_INT,
                             GLsizei(count * 4), out.index.data() + offset);
-      gl.GetTextureSubImage(targets_[1], 0, 0, 0, 0, w, h, layers, GL_DEPTH_COMPONENT, GL_FLOAT,
+      gl.GetTextureSubImage(targets_[kDepth], 0, 0, 0, 0, w, h, layers, GL_RED, GL_FLOAT,
                             GLsizei(count * 4), out.depth.data() + offset);
       gl.check("reading the views back");
     }
+    gl.BindTexture(GL_TEXTURE_2D, 0);
     gl.BindFramebuffer(GL_FRAMEBUFFER, 0);
     gl.BindVertexArray(0);
     gl.UseProgram(0);
   }
 
+  static constexpr int kIndex = 0, kDepth = 1, kNearest = 2, kFirst = 3;  // targets_
+
   std::unique_ptr<EglContext> context_;
   // A GL context is current on one thread at a time: project() calls take turns.
   mutable std::mutex mutex_;
-  GLuint program_ = 0, vertex_array_ = 0, framebuffer_ = 0;
-  GLuint buffers_[3] = {0, 0, 0};  // positions, normals, radii
+  GLuint program_ = 0, vertex_array_ = 0;
+  GLuint framebuffers_[2] = {0, 0};  // pass 0 (depth only), pass 1 (outputs)
+  GLuint buffers_[3] = {0, 0, 0};    // positions, normals, radii
   GLint uniform_[int(Uniform::count)] = {};
   GLint max_layers_ = 0, max_width_ = 0, max_height_ = 0;
-  mutable GLuint targets_[2] = {0, 0};  // index, depth
+  mutable GLuint targets_[4] = {0, 0, 0, 0};  // index, depth (arrays); nearest, first (2D)
   mutable int target_width_ = 0, target_height_ = 0, target_layers_ = 0;
 };
 

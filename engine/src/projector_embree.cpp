@@ -9,14 +9,25 @@
 //     the surfel's square footprint (a disc seen obliquely off-axis can reach beyond it);
 //   - step 3's grazing rejection (|l.n| < 0.05 |l| |n|) is the same filter's next test. A
 //     rejected hit lets the ray go on to the next disc, as the z-buffer would;
-//   - step 3's coverage test and step 4's z-buffer are Embree's disc test and closest hit. The
-//     ray direction is R_WC (lx, ly, 1), not normalised, so the hit distance t is the depth q_z.
-// Equal depths may resolve to either surfel (the CPU keeps the lower index); the backends agree
-// to >= 95 % of the index plane (tests/engine/projector_embree_test.cpp).
+//   - step 3's coverage test is Embree's disc test; the ray direction is R_WC (lx, ly, 1), not
+//     normalised, so the hit distance t is the depth q_z;
+//   - step 4's z-buffer with the backends' depth-tie rule (kDepthTieTolerance,
+//     projector_backends.hpp: a pixel shows the lowest-index surfel among those whose depth is
+//     within a relative 1e-5 of the nearest) takes two casts per packet. The first finds the
+//     nearest valid hit t*. The second recasts the rays that hit over the short interval
+//     [t* (1 - 2e-5), t* (1 + 1e-5)] as an occlusion query whose filter applies the same tests,
+//     lowers the pixel's index (and depth) to any valid hit of lower index, and rejects every
+//     hit, so traversal visits all candidates in the interval. The lower bound's extra margin
+//     only makes sure the second cast meets the first's disc again; nothing valid lies nearer.
+// Coplanar overlapping discs (flat faces) so show the same surfel as on the CPU backend; the
+// backends agree to >= 95 % of the index plane on general clouds and >= 99.9 % on coplanar
+// overlaps (tests/engine/projector_embree_test.cpp).
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include <tbb/blocked_range.h>
@@ -32,13 +43,18 @@ namespace {
 // The reference's grazing-ray rejection (spec §1.5 step 3), as in projector_cpu.cpp.
 constexpr float kMinRayCos = 0.05f;
 
+// The tie pass's ray interval around the nearest valid depth t*, from kDepthTieTolerance
+// (projector_backends.hpp), the tolerance projector_cpu.cpp's z-buffer test uses: hits up to
+// t* (1 + tolerance) are tied with t*. Below t* there are no valid hits, but the same disc met
+// again may round differently: twice the tolerance of margin.
+constexpr float kTieFar = 1.f + kDepthTieTolerance;
+constexpr float kTieNear = 1.f - 2.f * kDepthTieTolerance;
+
 // Surfels per task of the culling pass: a multiple of 64 so tasks own whole mask words.
 constexpr std::size_t kCullChunk = 2048;
 
-// What the intersection filter needs about the view being traced. Embree hands the filter the
-// context pointer given to rtcIntersect16, so the view's data rides behind it.
-struct ViewContext {
-  RTCIntersectContext embree;   // must stay the first member
+// What the intersection filter needs about the view being traced.
+struct ViewFilter {
   const std::uint64_t* culled;  // bit j of word j / 64: surfel j is culled in this view
   const float* positions;       // the cloud's, 3 per surfel, world frame
   const float* radii;
@@ -49,43 +65,71 @@ struct ViewContext {
   int width;  // ray ids are pixel indices row * width + col
 };
 
-// Rejects a candidate hit of ray i on surfel j unless the CPU backend would let surfel j cover
-// that pixel: j is not culled (step 1), the pixel lies in j's square footprint (step 2, the
-// CPU's integer bounds recomputed exactly) and the ray is not grazing (step 3).
-void reject_like_the_splatter(const RTCFilterFunctionNArguments* args) {
-  const auto* view = reinterpret_cast<const ViewContext*>(args->context);
+// Embree hands the filters the context pointer given to rtcIntersect16 / rtcOccluded16, so the
+// view rides behind it: the context must be the first member of a standard-layout struct.
+struct ViewContext {
+  RTCIntersectContext embree;
+  const ViewFilter* view;
+  // The view's index and depth planes, pixel row * width + col (the ray id): the tie pass's
+  // per-ray state. Each pixel's ray is cast by one task only, so the filter writes unlocked.
+  std::int32_t* index;
+  float* depth;
+};
+static_assert(std::is_standard_layout_v<ViewContext> && offsetof(ViewContext, embree) == 0);
+
+// Whether the CPU backend would let surfel j = the hit's primID cover the pixel of ray i: j is
+// not culled (step 1), the pixel lies in j's square footprint (step 2, the CPU's integer bounds
+// recomputed exactly) and the ray is not grazing (step 3).
+bool covers_like_the_splatter(const ViewFilter& view, const RTCFilterFunctionNArguments* args,
+                              unsigned i) {
   const unsigned n = args->N;
-  for (unsigned i = 0; i < n; ++i) {
+  const unsigned j = RTCHitN_primID(args->hit, n, i);
+  if ((view.culled[j / 64] >> (j % 64)) & 1u) return false;
+  const float dx = RTCRayN_dir_x(args->ray, n, i), dy = RTCRayN_dir_y(args->ray, n, i),
+              dz = RTCRayN_dir_z(args->ray, n, i);
+  const float nx = RTCHitN_Ng_x(args->hit, n, i), ny = RTCHitN_Ng_y(args->hit, n, i),
+              nz = RTCHitN_Ng_z(args->hit, n, i);
+  const float dn = dx * nx + dy * ny + dz * nz;
+  const float d_len = std::sqrt(dx * dx + dy * dy + dz * dz);
+  const float n_len = std::sqrt(nx * nx + ny * ny + nz * nz);
+  if (std::fabs(dn) < kMinRayCos * d_len * n_len) return false;
+  const unsigned pixel = RTCRayN_id(args->ray, n, i);
+  const float row = float(pixel / unsigned(view.width)), col = float(pixel % unsigned(view.width));
+  const Eigen::Vector3f p =
+      view.R_CW * Eigen::Map<const Eigen::Vector3f>(view.positions + 3 * std::size_t(j)) +
+      view.t_CW;
+  const float r = view.radii[j] * view.radius_scale;
+  const float inv_z = 1.f / p.z();
+  const float u0 = view.fx * p.x() * inv_z + view.cx, v0 = view.fy * p.y() * inv_z + view.cy;
+  const float hx = r * view.fx * inv_z, hy = r * view.fy * inv_z;
+  return col >= std::ceil(u0 - hx - 0.5f) && col <= std::floor(u0 + hx - 0.5f) &&
+         row >= std::ceil(v0 - hy - 0.5f) && row <= std::floor(v0 + hy - 0.5f);
+}
+
+// The first cast's intersection filter: rejects the hits the splatter would not draw, so the
+// ray goes on to the next disc.
+void reject_like_the_splatter(const RTCFilterFunctionNArguments* args) {
+  const ViewFilter& view = *reinterpret_cast<const ViewContext*>(args->context)->view;
+  for (unsigned i = 0; i < args->N; ++i)
+    if (args->valid[i] != 0 && !covers_like_the_splatter(view, args, i)) args->valid[i] = 0;
+}
+
+// The tie pass's occlusion filter: a valid hit of lower index than the pixel shows takes the
+// pixel (with its depth, the hit distance Embree passes as tfar); every hit is rejected, so the
+// query never stops and the interval's candidates are all seen (in any order: the minimum does
+// not depend on it, nor on a disc reported twice).
+void record_lowest_tied_index(const RTCFilterFunctionNArguments* args) {
+  const auto* context = reinterpret_cast<const ViewContext*>(args->context);
+  for (unsigned i = 0; i < args->N; ++i) {
     if (args->valid[i] == 0) continue;
-    const unsigned j = RTCHitN_primID(args->hit, n, i);
-    if ((view->culled[j / 64] >> (j % 64)) & 1u) {
-      args->valid[i] = 0;
-      continue;
+    args->valid[i] = 0;
+    if (!covers_like_the_splatter(*context->view, args, i)) continue;
+    const unsigned pixel = RTCRayN_id(args->ray, args->N, i);
+    const auto j = static_cast<std::int32_t>(RTCHitN_primID(args->hit, args->N, i));
+    if (j < context->index[pixel]) {
+      context->index[pixel] = j;
+      context->depth[pixel] = RTCRayN_tfar(args->ray, args->N, i);
     }
-    const float dx = RTCRayN_dir_x(args->ray, n, i), dy = RTCRayN_dir_y(args->ray, n, i),
-                dz = RTCRayN_dir_z(args->ray, n, i);
-    const float nx = RTCHitN_Ng_x(args->hit, n, i), ny = RTCHitN_Ng_y(args->hit, n, i),
-                nz = RTCHitN_Ng_z(args->hit, n, i);
-    const float dn = dx * nx + dy * ny + dz * nz;
-    const float d_len = std::sqrt(dx * dx + dy * dy + dz * dz);
-    const float n_len = std::sqrt(nx * nx + ny * ny + nz * nz);
-    if (std::fabs(dn) < kMinRayCos * d_len * n_len) {
-      args->valid[i] = 0;
-      continue;
-    }
-    const unsigned pixel = RTCRayN_id(args->ray, n, i);
-    const float row = float(pixel / unsigned(view->width)),
-                col = float(pixel % unsigned(view->width));
-    const Eigen::Vector3f p =
-        view->R_CW * Eigen::Map<const Eigen::Vector3f>(view->positions + 3 * std::size_t(j)) +
-        view->t_CW;
-    const float r = view->radii[j] * view->radius_scale;
-    const float inv_z = 1.f / p.z();
-    const float u0 = view->fx * p.x() * inv_z + view->cx, v0 = view->fy * p.y() * inv_z + view->cy;
-    const float hx = r * view->fx * inv_z, hy = r * view->fy * inv_z;
-    if (col < std::ceil(u0 - hx - 0.5f) || col > std::floor(u0 + hx - 0.5f) ||
-        row < std::ceil(v0 - hy - 0.5f) || row > std::floor(v0 + hy - 0.5f))
-      args->valid[i] = 0;
   }
 }
 
@@ -119,6 +163,23 @@ class EmbreeProjector final : public Projector {
     const SceneHandle scene = build_scene(cloud, options.radius_scale);
     const std::vector<ViewCulling> culling = cull_views(cloud, cameras, options);
 
+    std::vector<ViewFilter> filters(V);
+    for (int v = 0; v < V; ++v) {
+      const Camera& cam = cameras[v];
+      const Eigen::Isometry3f X_CW = cam.X_CW();
+      filters[v] = {culling[v].culled.data(),
+                    cloud.positions.data(),
+                    cloud.radii.data(),
+                    options.radius_scale,
+                    X_CW.linear(),
+                    X_CW.translation(),
+                    cam.K.fx,
+                    cam.K.fy,
+                    cam.K.cx,
+                    cam.K.cy,
+                    w};
+    }
+
     const int tiles_x = tiles_across(w), tiles_y = tiles_across(h);
     const int tiles = tiles_x * tiles_y;
     const std::size_t pixels = out.pixels_per_view();
@@ -130,33 +191,40 @@ class EmbreeProjector final : public Projector {
                                          tx * kTileSide, std::min(w, (tx + 1) * kTileSide)}
                                    .intersect(culling[v].footprint);
         if (rect.empty()) continue;
-        const Camera& cam = cameras[v];
-        const Eigen::Isometry3f X_CW = cam.X_CW();
-        ViewContext context{{},
-                            culling[v].culled.data(),
-                            cloud.positions.data(),
-                            cloud.radii.data(),
-                            options.radius_scale,
-                            X_CW.linear(),
-                            X_CW.translation(),
-                            cam.K.fx,
-                            cam.K.fy,
-                            cam.K.cx,
-                            cam.K.cy,
-                            w};
+        const std::size_t base = v * pixels;
+        ViewContext context{{}, &filters[v], out.index.data() + base, out.depth.data() + base};
         rtcInitIntersectContext(&context.embree);
         context.embree.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
 
-        const std::size_t base = v * pixels;
-        trace_pixels(scene.get(), &context.embree, cam, rect,
-                     [&](int row, int col, float t, unsigned /*geometry*/, unsigned prim) {
-                       const std::size_t px = base + std::size_t(row) * w + col;
-                       out.mask[px] = 1;
-                       out.index[px] = static_cast<std::int32_t>(prim);
-                       out.depth[px] = t;  // = q_z: the direction has camera z = 1
-                       if (!out.label.empty())
-                         out.label[px] = static_cast<std::int16_t>(cloud.labels[prim]);
-                     });
+        trace_pixel_packets(
+            scene.get(), &context.embree, cameras[v], rect,
+            [&](RTCRayHit16& rh, int* valid, int /*r0*/, int /*c0*/) {
+              constexpr int kLanes = kPacketSide * kPacketSide;
+              // The first cast's nearest valid hits; the tie pass recasts their rays only.
+              bool any = false;
+              for (int k = 0; k < kLanes; ++k) {
+                if (valid[k] == 0 || rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) {
+                  valid[k] = 0;
+                  continue;
+                }
+                const unsigned pixel = rh.ray.id[k];
+                out.mask[base + pixel] = 1;
+                context.index[pixel] = static_cast<std::int32_t>(rh.hit.primID[k]);
+                context.depth[pixel] = rh.ray.tfar[k];  // = q_z: the direction has camera z = 1
+                const float t = rh.ray.tfar[k];
+                rh.ray.tnear[k] = t * kTieNear;
+                rh.ray.tfar[k] = t * kTieFar;
+                any = true;
+              }
+              if (!any) return;
+              rtcOccluded16(valid, scene.get(), &context.embree, &rh.ray);
+              if (out.label.empty()) return;
+              for (int k = 0; k < kLanes; ++k) {
+                if (valid[k] == 0) continue;
+                const std::size_t px = base + rh.ray.id[k];
+                out.label[px] = static_cast<std::int16_t>(cloud.labels[out.index[px]]);
+              }
+            });
       }
     });
     return out;
@@ -167,18 +235,17 @@ class EmbreeProjector final : public Projector {
   SceneHandle build_scene(const SurfelCloud& cloud, float radius_scale) const {
     const RTCDevice device = device_.get();
     SceneHandle scene(rtcNewScene(device));
-    if (!scene) device_.check("creating a scene");
+    if (!scene) device_.fail("creating a scene");
     // Rebuilt on every call and traced only 40 x 256^2 times: a fast build beats a tight tree.
-    rtcSetSceneBuildQuality(scene.get(), RTC_BUILD_QUALITY_MEDIUM);
 
     GeometryHandle geometry(rtcNewGeometry(device, RTC_GEOMETRY_TYPE_ORIENTED_DISC_POINT));
-    if (!geometry) device_.check("creating the disc geometry");
+    if (!geometry) device_.fail("creating the disc geometry");
     const std::size_t n = cloud.size();
-    auto* discs = static_cast<float*>(rtcSetNewGeometryBuffer(
-        geometry.get(), RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4, 4 * sizeof(float), n));
-    auto* normals = static_cast<float*>(rtcSetNewGeometryBuffer(
-        geometry.get(), RTC_BUFFER_TYPE_NORMAL, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), n));
-    if (discs == nullptr || normals == nullptr) device_.check("allocating the disc buffers");
+    auto* discs = static_cast<float*>(set_padded_buffer(
+        device_, geometry.get(), RTC_BUFFER_TYPE_VERTEX, RTC_FORMAT_FLOAT4, 4 * sizeof(float), n));
+    auto* normals = static_cast<float*>(set_padded_buffer(
+        device_, geometry.get(), RTC_BUFFER_TYPE_NORMAL, RTC_FORMAT_FLOAT3, 3 * sizeof(float), n));
+    if (discs == nullptr || normals == nullptr) device_.fail("allocating the disc buffers");
     for (std::size_t j = 0; j < n; ++j) {
       discs[4 * j + 0] = cloud.positions[3 * j + 0];
       discs[4 * j + 1] = cloud.positions[3 * j + 1];
@@ -187,6 +254,7 @@ class EmbreeProjector final : public Projector {
     }
     std::copy(cloud.normals.begin(), cloud.normals.end(), normals);
     rtcSetGeometryIntersectFilterFunction(geometry.get(), &reject_like_the_splatter);
+    rtcSetGeometryOccludedFilterFunction(geometry.get(), &record_lowest_tied_index);
     rtcCommitGeometry(geometry.get());
     rtcAttachGeometryByID(scene.get(), geometry.get(), 0);
     rtcCommitScene(scene.get());

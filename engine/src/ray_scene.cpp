@@ -52,7 +52,7 @@ struct RayScene::Impl {
 
   Impl() {
     scene.reset(rtcNewScene(device.get()));
-    if (!scene) device.check("creating a scene");
+    if (!scene) device.fail("creating a scene");
     rtcSetSceneBuildQuality(scene.get(), RTC_BUILD_QUALITY_MEDIUM);
   }
 
@@ -97,12 +97,12 @@ int RayScene::add_surfels(const SurfelCloud& cloud, float radius_scale) {
 
   const detail::EmbreeDevice& device = impl_->device;
   GeometryHandle geometry(rtcNewGeometry(device.get(), RTC_GEOMETRY_TYPE_ORIENTED_DISC_POINT));
-  if (!geometry) device.check("creating a disc geometry");
-  auto* discs = static_cast<float*>(rtcSetNewGeometryBuffer(
-      geometry.get(), RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4, 4 * sizeof(float), n));
-  auto* normals = static_cast<float*>(rtcSetNewGeometryBuffer(
-      geometry.get(), RTC_BUFFER_TYPE_NORMAL, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), n));
-  if (discs == nullptr || normals == nullptr) device.check("allocating disc buffers");
+  if (!geometry) device.fail("creating a disc geometry");
+  auto* discs = static_cast<float*>(detail::set_padded_buffer(
+      device, geometry.get(), RTC_BUFFER_TYPE_VERTEX, RTC_FORMAT_FLOAT4, 4 * sizeof(float), n));
+  auto* normals = static_cast<float*>(detail::set_padded_buffer(
+      device, geometry.get(), RTC_BUFFER_TYPE_NORMAL, RTC_FORMAT_FLOAT3, 3 * sizeof(float), n));
+  if (discs == nullptr || normals == nullptr) device.fail("allocating disc buffers");
   for (std::size_t j = 0; j < n; ++j) {
     discs[4 * j + 0] = cloud.positions[3 * j + 0];
     discs[4 * j + 1] = cloud.positions[3 * j + 1];
@@ -121,14 +121,14 @@ int RayScene::add_mesh(const TriMesh& mesh) {
 
   const detail::EmbreeDevice& device = impl_->device;
   GeometryHandle geometry(rtcNewGeometry(device.get(), RTC_GEOMETRY_TYPE_TRIANGLE));
-  if (!geometry) device.check("creating a triangle geometry");
+  if (!geometry) device.fail("creating a triangle geometry");
   auto* vertices = static_cast<float*>(
-      rtcSetNewGeometryBuffer(geometry.get(), RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                              3 * sizeof(float), mesh.vertices.size()));
+      detail::set_padded_buffer(device, geometry.get(), RTC_BUFFER_TYPE_VERTEX, RTC_FORMAT_FLOAT3,
+                                3 * sizeof(float), mesh.vertices.size()));
   auto* indices = static_cast<std::uint32_t*>(
-      rtcSetNewGeometryBuffer(geometry.get(), RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                              3 * sizeof(std::uint32_t), mesh.faces.size()));
-  if (vertices == nullptr || indices == nullptr) device.check("allocating triangle buffers");
+      detail::set_padded_buffer(device, geometry.get(), RTC_BUFFER_TYPE_INDEX, RTC_FORMAT_UINT3,
+                                3 * sizeof(std::uint32_t), mesh.faces.size()));
+  if (vertices == nullptr || indices == nullptr) device.fail("allocating triangle buffers");
   for (std::size_t i = 0; i < mesh.vertices.size(); ++i)
     for (int k = 0; k < 3; ++k) vertices[3 * i + k] = mesh.vertices[i][k];
   for (std::size_t f = 0; f < mesh.faces.size(); ++f)

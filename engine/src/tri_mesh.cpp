@@ -5,6 +5,8 @@
 #include <sstream>
 #include <string>
 
+#include <Eigen/Geometry>
+
 #include "partgrasp/engine/error.hpp"
 
 namespace partgrasp {

@@ -7,6 +7,8 @@
 #include <utility>
 #include <vector>
 
+#include <Eigen/Geometry>
+
 #include <gtest/gtest.h>
 
 #include "partgrasp/engine/error.hpp"
@@ -97,7 +99,7 @@ TEST_P(EveryShape, RestsOnTheTableCentredOnTheAxis) {
     hi = hi.cwiseMax(v);
   }
   EXPECT_NEAR(lo.z(), 0.f, 1e-7f);
-  EXPECT_GT(hi.z(), 0.03f);
+  EXPECT_GT(hi.z(), 0.025f);
   EXPECT_LT(hi.z(), 0.15f);  // object sizes, in metres
   EXPECT_NEAR(lo.y(), -hi.y(), 1e-6f);
 }

@@ -25,23 +25,32 @@ double angle_deg(const Eigen::Vector3f& a, const Eigen::Vector3f& b) {
   return std::acos(c) * 180.0 / M_PI;
 }
 
-// Samples of the builtin sphere with their normals scrambled, so only estimation can fix them.
+// Points on the true sphere (area samples of the builtin mesh pushed out radially, since its
+// flat facets tilt by up to 8° from the sphere), with their normals scrambled, so only
+// estimation can fix them.
 SurfelCloud scrambled_sphere(std::size_t n) {
   SurfelCloud cloud = sample_surfels(make_builtin_shape("sphere"), n, 3);
-  for (std::size_t i = 0; i < n; ++i)
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3f p = cloud.position(i);
+    cloud.position_matrix().col(Eigen::Index(i)) =
+        kSphereCentre + 0.05f * (p - kSphereCentre).normalized();
     cloud.normal_matrix().col(Eigen::Index(i)) = Eigen::Vector3f::UnitX();
+  }
   return cloud;
 }
 
 void expect_radial(const SurfelCloud& cloud, double max_angle_deg, bool outward) {
-  double worst = 0.0;
+  double worst = 0.0, sum = 0.0;
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     const Eigen::Vector3f radial = cloud.position(i) - kSphereCentre;
     const Eigen::Vector3f n = cloud.normal(i);
     ASSERT_NEAR(n.norm(), 1.f, 1e-5f);
-    worst = std::max(worst, angle_deg(outward ? n : Eigen::Vector3f(-n), radial));
+    const double angle = angle_deg(outward ? n : Eigen::Vector3f(-n), radial);
+    worst = std::max(worst, angle);
+    sum += angle;
   }
   EXPECT_LT(worst, max_angle_deg);
+  EXPECT_LT(sum / double(cloud.size()), 1.0);  // typical errors are far below the worst
 }
 
 TEST(EstimateNormals, SampledSphereKnnNormalsAreRadialAndOutward) {
@@ -61,7 +70,7 @@ TEST(EstimateNormals, RadiusSearchAlsoWorks) {
 }
 
 TEST(EstimateNormals, TowardViewpointAtTheCentrePointsInward) {
-  SurfelCloud cloud = scrambled_sphere(3000);
+  SurfelCloud cloud = scrambled_sphere(5000);
   NormalEstimationOptions options;
   options.orientation = NormalOrientation::kTowardViewpoint;
   options.viewpoint = kSphereCentre;
@@ -191,13 +200,14 @@ SurfelCloud random_cloud(std::size_t n, unsigned seed) {
 TEST(ReferenceRadii, MatchesBruteForceWithBaseRadius) {
   SurfelCloud cloud = random_cloud(300, 8);
   SurfelCloud expected_input = cloud;
-  std::fill(expected_input.radii.begin(), expected_input.radii.end(), 0.001f);
+  // 3 mm is about half the typical neighbour distance here, so both sides of the max occur.
+  std::fill(expected_input.radii.begin(), expected_input.radii.end(), 0.003f);
   const std::vector<double> expected = brute_force_radii(expected_input);
-  reference_radii(cloud, 0.001f);
+  reference_radii(cloud, 0.003f);
   std::size_t enlarged = 0, kept = 0;
   for (std::size_t j = 0; j < cloud.size(); ++j) {
     EXPECT_NEAR(cloud.radii[j], expected[j], 1e-7) << "surfel " << j;
-    (expected[j] > 0.001 ? enlarged : kept) += 1;
+    (expected[j] > 0.003f ? enlarged : kept) += 1;
   }
   EXPECT_GT(enlarged, 0u);  // both branches of the max are exercised
   EXPECT_GT(kept, 0u);
@@ -214,7 +224,8 @@ TEST(ReferenceRadii, OwnRadiiOverloadUsesEachSurfelsRadius) {
 TEST(ReferenceRadii, PlanarGridInteriorGetsHalfTheSpacing) {
   constexpr int side = 10;
   constexpr float h = 0.004f;
-  for (const Eigen::Vector3f& normal : {Eigen::Vector3f::UnitZ(), Eigen::Vector3f::UnitX()}) {
+  const std::vector<Eigen::Vector3f> normals = {Eigen::Vector3f::UnitZ(), Eigen::Vector3f::UnitX()};
+  for (const Eigen::Vector3f& normal : normals) {
     SurfelCloud cloud;
     for (int y = 0; y < side; ++y)
       for (int x = 0; x < side; ++x) cloud.push_back({h * x, h * y, 0.f}, normal, 0.001f);

@@ -44,8 +44,8 @@ ImageBatch brute_force_project(const SurfelCloud& cloud, std::span<const Camera>
           if (std::fabs(l.normalized().dot(n.normalized())) < 0.05f) continue;
           const float t = p.dot(n) / l.dot(n);
           if (t <= 0 || (t * l - p).squaredNorm() > r * r) continue;
-          // Step 4: nearest depth; equal depths keep the lower index.
-          if (t < best) best = t, best_j = int(j);
+          // Step 4: nearest depth; depths within a relative 1e-5 keep the lower index.
+          if (t < best * (1.f - 1e-5f)) best = t, best_j = int(j);
         }
         if (best_j < 0) continue;
         const std::size_t px = v * out.pixels_per_view() + std::size_t(row) * w + col;

@@ -402,6 +402,25 @@ TEST(EglProjector, EqualDepthsGoToTheLowerIndex) {
   EXPECT_EQ(out.index, cpu.index);
 }
 
+TEST(EglProjector, NearTiesGoToTheLowerIndexLikeTheCpu) {
+  PARTGRASP_REQUIRE_EGL(egl);
+  // Depth 1 m. Disc 1 is 3 um nearer than disc 0 (relative 3e-6, inside the 1e-5 tie
+  // tolerance): tied, so 0 shows. Disc 2 is 50 um nearer (5e-5): it shows where it covers.
+  const Camera cam = look_at(Intrinsics::square(256), {0, 0, 1}, {0, 0, 0}, {0, 1, 0});
+  SurfelCloud c;
+  c.push_back({0, 0, 0}, {0, 0, 1}, 0.1f);
+  c.push_back({0, 0, 3e-6f}, {0, 0, 1}, 0.1f);
+  c.push_back({0.03f, 0, 5e-5f}, {0, 0, 1}, 0.02f);
+  const ImageBatch out = egl->project(c, std::span(&cam, 1), {});
+  std::size_t counts[3] = {0, 0, 0};
+  for (std::int32_t j : out.index)
+    if (j >= 0) ++counts[j];
+  EXPECT_GT(counts[0], 1000u);  // radius 25.6 px
+  EXPECT_EQ(counts[1], 0u);
+  EXPECT_GT(counts[2], 40u);  // a disc of radius 5 px
+  EXPECT_EQ(out.index, make_projector("cpu")->project(c, std::span(&cam, 1), {}).index);
+}
+
 TEST(EglProjector, EmptyInputsAndBadInputs) {
   PARTGRASP_REQUIRE_EGL(egl);
   const SurfelCloud cloud = sphere_cloud(100, 0.1f, 0.02f);
@@ -486,25 +505,22 @@ TEST(EglProjector, PlatformCanBeForced) {
 TEST(EglProjector, PrintsProjectTime) {
   PARTGRASP_REQUIRE_EGL(egl);
   const auto cpu = make_projector("cpu");
+  const std::string renderer = egl_renderer_info().gl_renderer;
   for (int n : {10000, 50000}) {
     const SurfelCloud cloud = sphere_cloud(n, 0.1f, 0.25f / std::sqrt(float(n)));
     const auto cams = grid_views(cloud, Intrinsics::square(256));
-    egl->project(cloud, cams, {});  // first call allocates the render targets
-    const auto time = [&](const Projector& p) {
-      double best = std::numeric_limits<double>::infinity();
-      for (int rep = 0; rep < 3; ++rep) {
-        const auto t0 = std::chrono::steady_clock::now();
-        const ImageBatch b = p.project(cloud, cams, {});
-        best = std::min(
-            best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-        EXPECT_EQ(b.views, 40);
-      }
-      return best * 1e3;
+    // A tiny cloud first: it allocates the render targets and warms the shaders.
+    egl->project(sphere_cloud(100, 0.1f, 0.02f), cams, {});
+    const auto time_ms = [&](const Projector& p) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const ImageBatch b = p.project(cloud, cams, {});
+      const auto t1 = std::chrono::steady_clock::now();
+      EXPECT_EQ(b.views, 40);
+      return std::chrono::duration<double, std::milli>(t1 - t0).count();
     };
-    const double egl_ms = time(*egl), cpu_ms = time(*cpu);
+    const double egl_ms = time_ms(*egl), cpu_ms = time_ms(*cpu);
     std::cout << "[ egl time ] project " << n / 1000 << "k surfels x 40 views 256^2: egl " << egl_ms
-              << " ms, cpu " << cpu_ms << " ms (best of 3; renderer "
-              << egl_renderer_info().gl_renderer << ")\n";
+              << " ms, cpu " << cpu_ms << " ms (one call each; renderer " << renderer << ")\n";
   }
 }
 

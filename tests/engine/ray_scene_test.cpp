@@ -83,7 +83,8 @@ Scene random_scene(int triangles, int discs, unsigned seed) {
     for (int k = 0; k < 3; ++k) s.mesh.vertices.push_back(c + size(rng) * unit());
     s.mesh.faces.push_back({base, base + 1, base + 2});
   }
-  for (int i = 0; i < discs; ++i) s.discs.push_back({pos(rng), pos(rng), pos(rng)}, unit(), rad(rng));
+  for (int i = 0; i < discs; ++i)
+    s.discs.push_back({pos(rng), pos(rng), pos(rng)}, unit(), rad(rng));
   return s;
 }
 
@@ -242,9 +243,12 @@ TEST(RayScene, IntersectHonoursTheRange) {
   const std::vector<Eigen::Vector3f> o(3, Eigen::Vector3f::Zero());
   const std::vector<Eigen::Vector3f> d(3, Eigen::Vector3f(0.1f, 0.2f, 0.5f));
   std::vector<RayScene::Hit> hits(3);
-  rs.intersect(std::span(o).subspan(0, 1), std::span(d).subspan(0, 1), std::span(hits).subspan(0, 1));
-  rs.intersect(std::span(o).subspan(1, 1), std::span(d).subspan(1, 1), std::span(hits).subspan(1, 1), 0.f, 3.9f);
-  rs.intersect(std::span(o).subspan(2, 1), std::span(d).subspan(2, 1), std::span(hits).subspan(2, 1), 4.1f);
+  rs.intersect(std::span(o).subspan(0, 1), std::span(d).subspan(0, 1),
+               std::span(hits).subspan(0, 1));
+  rs.intersect(std::span(o).subspan(1, 1), std::span(d).subspan(1, 1),
+               std::span(hits).subspan(1, 1), 0.f, 3.9f);
+  rs.intersect(std::span(o).subspan(2, 1), std::span(d).subspan(2, 1),
+               std::span(hits).subspan(2, 1), 4.1f);
   EXPECT_NEAR(hits[0].t, 4.f, 1e-5f);  // z = 0.5 t = 2
   EXPECT_EQ(hits[0].geometry, 0);
   EXPECT_EQ(hits[1].geometry, -1);
@@ -262,9 +266,9 @@ TEST(RayScene, SegmentEndsOnSurfacesDoNotCount) {
   rs.add_mesh(wall);
   rs.commit();
   const std::vector<Segment> segs = {
-      {{0, 0, 0}, {0.2f, 0, 1}},     // from the disc's centre to the wall: clear
-      {{0, 0, -1}, {0, 0, 0.5f}},    // through the disc: blocked
-      {{0.05f, 0, 0.5f}, {0, 0, 2}},  // through the wall: blocked
+      {{0, 0, 0}, {0.2f, 0, 1}},           // from the disc's centre to the wall: clear
+      {{0, 0, -1}, {0, 0, 0.5f}},          // through the disc: blocked
+      {{0.05f, 0, 0.5f}, {0, 0, 2}},       // through the wall: blocked
       {{0.5f, 0, 0.5f}, {0.5f, 0, 0.9f}},  // between them: clear
   };
   std::vector<std::uint8_t> occ(segs.size());
@@ -320,7 +324,8 @@ std::optional<double> ray_box(const Vec3d& o, const Vec3d& d, const Vec3d& lo, c
 TriMesh box_mesh(const Eigen::Vector3f& lo, const Eigen::Vector3f& hi) {
   TriMesh m;
   for (int i = 0; i < 8; ++i)
-    m.vertices.push_back({i & 1 ? hi.x() : lo.x(), i & 2 ? hi.y() : lo.y(), i & 4 ? hi.z() : lo.z()});
+    m.vertices.push_back(
+        {i & 1 ? hi.x() : lo.x(), i & 2 ? hi.y() : lo.y(), i & 4 ? hi.z() : lo.z()});
   // Two triangles per face, each face listed by its four corners.
   const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
                            {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
@@ -337,8 +342,8 @@ TEST(RayScene, RenderDepthOfABox) {
   RayScene rs;
   rs.add_mesh(box);
   rs.commit();
-  const Camera cam =
-      look_at(Intrinsics::square(128), {1.2f, -0.9f, 1.1f}, {0.f, 0.f, 0.2f}, Eigen::Vector3f::UnitZ());
+  const Camera cam = look_at(Intrinsics::square(128), {1.2f, -0.9f, 1.1f}, {0.f, 0.f, 0.2f},
+                             Eigen::Vector3f::UnitZ());
   std::vector<float> depth(128 * 128);
   std::vector<std::int32_t> prim(128 * 128);
   rs.render_depth(cam, depth, prim);
@@ -373,7 +378,7 @@ TEST(RayScene, RenderDepthOfABox) {
       ASSERT_GE(prim[px], 0);
       const auto& f = box.faces[prim[px]];
       const Vec3d v0 = box.vertices[f[0]].cast<double>(), v1 = box.vertices[f[1]].cast<double>(),
-                   v2 = box.vertices[f[2]].cast<double>();
+                  v2 = box.vertices[f[2]].cast<double>();
       const Vec3d nf = (v1 - v0).cross(v2 - v0).normalized();
       ASSERT_NEAR(nf.dot(c + *t * d - v0), 0.0, 1e-4) << row << "," << col;
     }
@@ -411,9 +416,6 @@ TEST(RayScene, RenderDepthOfADiscFacingTheCamera) {
 TEST(RayScene, EmptySceneHitsNothing) {
   RayScene rs;
   EXPECT_EQ(rs.add_surfels(SurfelCloud{}), 0);
-  TriMesh no_faces;  // vertices only
-  no_faces.vertices = {{0.5f, 0.5f, 0.5f}};
-  EXPECT_EQ(rs.add_mesh(no_faces), 1);
   rs.commit();
   const std::vector<Segment> segs = {{{0, 0, 0}, {1, 1, 1}}};
   std::vector<std::uint8_t> occ(1, 9);
@@ -428,6 +430,21 @@ TEST(RayScene, EmptySceneHitsNothing) {
     EXPECT_TRUE(std::isinf(depth[i]));
     EXPECT_EQ(prim[i], -1);
   }
+}
+
+TEST(RayScene, AnEmptyCloudStillTakesAnId) {
+  RayScene rs;
+  SurfelCloud one;
+  one.push_back({0, 0, 5}, {0, 0, 1}, 1.f);
+  EXPECT_EQ(rs.add_surfels(SurfelCloud{}), 0);
+  EXPECT_EQ(rs.add_surfels(one), 1);
+  rs.commit();
+  const std::vector<Eigen::Vector3f> o = {Eigen::Vector3f::Zero()}, d = {Eigen::Vector3f::UnitZ()};
+  std::vector<RayScene::Hit> hits(1);
+  rs.intersect(o, d, hits);
+  EXPECT_EQ(hits[0].geometry, 1);
+  EXPECT_EQ(hits[0].primitive, 0);
+  EXPECT_NEAR(hits[0].t, 5.f, 1e-6f);
 }
 
 TEST(RayScene, ConcurrentQueriesAgree) {

@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Geometry>
+
 #include <gtest/gtest.h>
 
 #include "partgrasp/engine/builtin_shapes.hpp"
@@ -70,10 +72,17 @@ TEST(VertexNormals, SphereNormalsAreRadial) {
   float worst = 0.f;
   for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
     EXPECT_NEAR(normals[i].norm(), 1.f, 1e-5f);
-    worst = std::max(worst, angle_deg(normals[i], mesh.vertices[i] - centre));
+    const float angle = angle_deg(normals[i], mesh.vertices[i] - centre);
+    worst = std::max(worst, angle);
+    // Equator and poles have mirror-symmetric neighbourhoods: exactly radial.
+    if (std::fabs(mesh.vertices[i].z() - centre.z()) < 1e-6f ||
+        mesh.vertices[i].head<2>().norm() < 1e-6f) {
+      EXPECT_LT(angle, 0.01f) << "vertex " << i;
+    }
   }
-  // The bands above and below a latitude ring differ a little in area, nothing more.
-  EXPECT_LT(worst, 1.0f);
+  // Elsewhere the bands above and below a latitude ring differ in area, which tilts the normal
+  // by at most about 2° next to the poles of this 16-band sphere.
+  EXPECT_LT(worst, 2.5f);
 }
 
 TEST(VertexNormals, WeightsByAreaIgnoresDegenerateAndIsolated) {

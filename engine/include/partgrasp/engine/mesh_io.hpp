@@ -7,8 +7,9 @@
 //    The counts "V F [E]" may follow the keyword on its line; '#' starts a comment.
 //    A face "n i_0 ... i_{n-1} [colour]" with n > 3 is fan-triangulated (i_0, i_k, i_{k+1}).
 //  - OBJ: "v x y z [w]" or "v x y z r g b" (colours 0..1), "f" with "i", "i/t", "i//n",
-//    "i/t/n" references, negative indices counting back from the last vertex; "vt", "vn", "vp",
-//    "g", "o", "s", "usemtl", "mtllib", "l", "p" are ignored; anything else is refused.
+//    "i/t/n" references to vertices defined above (1-based, or negative counting back from the
+//    last one); "vt", "vn", "vp", "g", "o", "s", "usemtl", "mtllib", "l", "p" are ignored;
+//    anything else is refused.
 //  - PLY (ascii, binary_little_endian, binary_big_endian): element vertex with x y z of any
 //    numeric type, optional red green blue (integers 0..255 or reals 0..1) and integer label;
 //    element face with list vertex_indices (or vertex_index) and optional integer label.

@@ -27,14 +27,15 @@ struct SurfelSamples {
 // Option `surfels=area` (spec §1.2): `count` points uniformly distributed over the surface. Each
 // sample picks a face with probability proportional to its area, then a uniform point on it
 // (barycentric square-root rule). Normal: the face normal (by its winding). Label: the face
-// label; a mesh with vertex labels only gives the label of the sample's nearest corner. Colour:
-// the barycentric blend of the vertex colours, when present. Radius for all samples:
-// kappa·sqrt(A_total / (π·count)), so neighbouring discs overlap.
+// label; a mesh with vertex labels only gives the label of the corner with the largest
+// barycentric weight. Colour: the barycentric blend of the vertex colours, when present. Radius
+// for all samples: kappa·sqrt(A_total / (π·count)), so neighbouring discs overlap.
 //
-// The samples depend only on (mesh, count, seed): sample i uses its own counter-based random
-// stream (splitmix64 of seed and i), so the result is the same bytes on every thread count,
-// compiler and standard library. Throws InvalidInput for an invalid mesh, count == 0, a kappa
-// that is not finite and > 0, or a mesh of zero total area.
+// The samples depend only on (mesh, count, seed): sample i draws from its own counter-based
+// random stream (splitmix64 of seed and i, turned into doubles bit by bit, not through
+// std::uniform_real_distribution), so the cloud is the same bytes on any thread count and the
+// draws are the same on any standard library. Throws InvalidInput for an invalid mesh,
+// count == 0, a kappa that is not finite and > 0, or a mesh of zero total area.
 SurfelSamples sample_surfels_with_faces(const TriMesh& mesh, std::size_t count, std::uint64_t seed,
                                         float kappa = 1.5f);
 // The same cloud without the face indices.

@@ -24,8 +24,9 @@
 namespace partgrasp {
 
 // The surfels as PCL points, in the same order; width = size, height = 1, is_dense = true.
-// Labels and the label set are not carried (read them from `cloud.labels`). The cloud is
-// copied as it is, without validation.
+// Labels and the label set are not carried (read them from `cloud.labels`). The values are
+// copied as they are, without validation; throws InvalidInput only when the positions or
+// normals plane does not hold 3 values per surfel (the same for the helpers below).
 pcl::PointCloud<pcl::PointSurfel> to_pcl_surfels(const SurfelCloud& cloud);
 
 // The PCL points as surfels, in the same order. `labels` is empty (no labels) or holds one label

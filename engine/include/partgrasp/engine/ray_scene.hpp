@@ -37,7 +37,7 @@ class RayScene {
   // The first surface along a ray. A miss has t = +inf and geometry = primitive = -1.
   struct Hit {
     float t = std::numeric_limits<float>::infinity();  // hit point = origin + t * dir
-    int geometry = -1;   // the id add_surfels / add_mesh returned
+    int geometry = -1;                                 // the id add_surfels / add_mesh returned
     int primitive = -1;  // surfel index or face index within that geometry
     Eigen::Vector3f normal_W = Eigen::Vector3f::Zero();  // unit geometric normal; for a
     // triangle (v0, v1, v2) the direction of (v1 - v0) x (v2 - v0), for a surfel its normal

@@ -1,0 +1,77 @@
+#include "partgrasp/engine/labelled_folder.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <system_error>
+
+#include "partgrasp/engine/error.hpp"
+
+namespace partgrasp {
+namespace fs = std::filesystem;
+
+namespace {
+
+// The cloud name of a file called "<name>.pcd" or "<name>.pcd.gz" (any case), or "".
+std::string cloud_name(const std::string& file) {
+  auto ends_with = [&](std::string_view suffix) {
+    if (file.size() <= suffix.size()) return false;
+    for (std::size_t k = 0; k < suffix.size(); ++k) {
+      const char c = file[file.size() - suffix.size() + k];
+      if (static_cast<char>(std::tolower(static_cast<unsigned char>(c))) != suffix[k]) return false;
+    }
+    return true;
+  };
+  if (ends_with(".pcd")) return file.substr(0, file.size() - 4);
+  if (ends_with(".pcd.gz")) return file.substr(0, file.size() - 7);
+  return {};
+}
+
+}  // namespace
+
+std::vector<LabelledCloudEntry> list_labelled_folder(const fs::path& dir) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec))
+    throw ParseError(dir.string(), 0,
+                     "cannot open the folder (expected DIR/<category>/<name>.pcd)");
+  std::vector<LabelledCloudEntry> out;
+  fs::directory_iterator categories(dir, ec);
+  if (ec) throw ParseError(dir.string(), 0, "cannot open the folder: " + ec.message());
+  for (const fs::directory_entry& cat : categories) {
+    const std::string category = cat.path().filename().string();
+    if (category.empty() || category[0] == '.' || !cat.is_directory(ec)) continue;
+    fs::directory_iterator files(cat.path(), ec);
+    if (ec) throw ParseError(cat.path().string(), 0, "cannot open the folder: " + ec.message());
+    for (const fs::directory_entry& f : files) {
+      const std::string file = f.path().filename().string();
+      if (file.empty() || file[0] == '.' || !f.is_regular_file(ec)) continue;
+      std::string name = cloud_name(file);
+      if (name.empty()) continue;
+      out.push_back({category, std::move(name), f.path()});
+    }
+  }
+  // spec Q19: sort by name so that results do not depend on directory order.
+  std::sort(out.begin(), out.end(), [](const LabelledCloudEntry& a, const LabelledCloudEntry& b) {
+    if (a.category != b.category) return a.category < b.category;
+    if (a.name != b.name) return a.name < b.name;
+    return a.path < b.path;
+  });
+  for (std::size_t i = 1; i < out.size(); ++i)
+    if (out[i].category == out[i - 1].category && out[i].name == out[i - 1].name)
+      throw InvalidInput(dir.string() + ": category " + out[i].category + " holds both " +
+                         out[i - 1].path.filename().string() + " and " +
+                         out[i].path.filename().string() + "; keep one");
+  return out;
+}
+
+CloudReadOptions labelled_cloud_options(LabelColorMode mode) {
+  CloudReadOptions o;
+  o.label_colors = mode;
+  o.allow_missing_normals = true;
+  return o;
+}
+
+CloudFile load_labelled_cloud(const LabelledCloudEntry& entry, const CloudReadOptions& options) {
+  return read_cloud_file(entry.path, options);
+}
+
+}  // namespace partgrasp

@@ -1,0 +1,65 @@
+// Helpers for the reader and writer tests: checked exceptions and gzip made with zlib itself
+// (independent of the engine's own gzip code).
+#pragma once
+
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <zlib.h>
+
+namespace partgrasp::test {
+
+// Runs `f`, expects an exception of type E and returns its what() ("" after a failure).
+template <class E, class F>
+std::string error_of(F&& f) {
+  try {
+    f();
+  } catch (const E& e) {
+    return e.what();
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "threw the wrong exception type: " << e.what();
+    return "";
+  }
+  ADD_FAILURE() << "did not throw";
+  return "";
+}
+
+// Expects E whose message matches `pattern` (ECMAScript regex, searched).
+#define EXPECT_ERROR(E, statement, pattern)                                      \
+  do {                                                                           \
+    const std::string msg_ = ::partgrasp::test::error_of<E>([&] { statement; }); \
+    EXPECT_TRUE(std::regex_search(msg_, std::regex(pattern)))                    \
+        << "message: " << msg_ << "\nexpected to match: " << (pattern);          \
+  } while (0)
+
+// One gzip member made with zlib's deflateInit2 (window bits 15 + 16 = gzip wrapper).
+inline std::string zlib_gzip(const std::string& data, int level = 9) {
+  z_stream zs{};
+  if (deflateInit2(&zs, level, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY) != Z_OK) return {};
+  std::string out(deflateBound(&zs, static_cast<uLong>(data.size())) + 32, '\0');
+  zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(data.data()));
+  zs.avail_in = static_cast<uInt>(data.size());
+  zs.next_out = reinterpret_cast<Bytef*>(out.data());
+  zs.avail_out = static_cast<uInt>(out.size());
+  const int rc = deflate(&zs, Z_FINISH);
+  out.resize(zs.total_out);
+  deflateEnd(&zs);
+  EXPECT_EQ(rc, Z_STREAM_END);
+  return out;
+}
+
+inline void write_bytes(const std::filesystem::path& path, const std::string& bytes) {
+  std::ofstream out(path, std::ios::binary);
+  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+}
+
+// Regex-escapes a path so it can be part of a pattern.
+inline std::string re(const std::string& s) {
+  static const std::regex special(R"([.^$|()\[\]{}*+?\\])");
+  return std::regex_replace(s, special, R"(\$&)");
+}
+
+}  // namespace partgrasp::test
