@@ -19,9 +19,10 @@
 //     lowers the pixel's index (and depth) to any valid hit of lower index, and rejects every
 //     hit, so traversal visits all candidates in the interval. The lower bound's extra margin
 //     only makes sure the second cast meets the first's disc again; nothing valid lies nearer.
-// Coplanar overlapping discs (flat faces) so show the same surfel as on the CPU backend; the
-// backends agree to >= 95 % of the index plane on general clouds and >= 99.9 % on coplanar
-// overlaps (tests/engine/projector_embree_test.cpp).
+// Coplanar overlapping discs (flat faces) so show the same surfel as on the CPU backend, and the
+// index planes agree to >= 99.5 % on general clouds and >= 99.9 % on coplanar overlaps (tests/
+// engine/projector_embree_test.cpp); only float rounding at disc edges and bounds differs. The
+// tie pass costs about half again the first cast's time.
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
