@@ -6,8 +6,8 @@
 //
 //   build/bench/bench_projection --benchmark_min_time=2
 //   build/bench/bench_projection --benchmark_format=json > projection.json
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 #include <numbers>
 #include <string>
 

@@ -79,7 +79,8 @@ int run_render(const RenderArgs& a) {
   po.back_face_culling = a.cull;
   const auto t0 = std::chrono::steady_clock::now();
   const ImageBatch batch = projector->project(in.cloud, cameras, po);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   const ViewColoring coloring = parse_coloring(a.coloring, in.cloud.has_labels());
   fs::create_directories(a.out);
@@ -102,26 +103,29 @@ int run_render(const RenderArgs& a) {
 
   nlohmann::json labels = nlohmann::json::array();
   for (const auto& e : in.cloud.label_set.entries) labels.push_back(e.name);
-  const nlohmann::json report = {
-      {"partgrasp_version", std::string(version())},
-      {"command", "render"},
-      {"input", a.input},
-      {"input_kind", in.kind},
-      {"surfels", in.cloud.size()},
-      {"surfel_radius", in.surfel_radius},
-      {"normals_estimated", in.normals_estimated},
-      {"labels", labels},
-      {"parameters",
-       {{"backend", projector->name()}, {"views", view_spec(a.views)}, {"size", a.size},
-        {"centre", a.centre}, {"back_face_culling", a.cull}, {"threads", thread_count()}}},
-      {"times_s", {{"project", seconds}}},
-      {"views", views}};
+  const nlohmann::json report = {{"partgrasp_version", std::string(version())},
+                                 {"command", "render"},
+                                 {"input", a.input},
+                                 {"input_kind", in.kind},
+                                 {"surfels", in.cloud.size()},
+                                 {"surfel_radius", in.surfel_radius},
+                                 {"normals_estimated", in.normals_estimated},
+                                 {"labels", labels},
+                                 {"parameters",
+                                  {{"backend", projector->name()},
+                                   {"views", view_spec(a.views)},
+                                   {"size", a.size},
+                                   {"centre", a.centre},
+                                   {"back_face_culling", a.cull},
+                                   {"threads", thread_count()}}},
+                                 {"times_s", {{"project", seconds}}},
+                                 {"views", views}};
   write_atomically(fs::path(a.out) / "render.json",
                    [&](std::ostream& o) { o << report.dump(2) << "\n"; });
 
-  std::cout << "rendered " << in.cloud.size() << " surfels (" << in.kind << ") into "
-            << batch.views << " views of " << a.size << "x" << a.size << " with " << a.backend
-            << " in " << seconds * 1e3 << " ms\n"
+  std::cout << "rendered " << in.cloud.size() << " surfels (" << in.kind << ") into " << batch.views
+            << " views of " << a.size << "x" << a.size << " with " << a.backend << " in "
+            << seconds * 1e3 << " ms\n"
             << "wrote " << batch.views << " PNGs, contact_sheet.png and render.json to " << a.out
             << "\n";
   return kOk;
@@ -146,21 +150,39 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string(version()));
   app.require_subcommand(1);
   int threads = 0;
-  app.add_option("--threads", threads, "Worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
+  app.add_option("--threads", threads, "Worker threads (0 = all cores)")
+      ->check(CLI::NonNegativeNumber);
 
   RenderArgs ra;
-  auto* render = app.add_subcommand("render", "Project a mesh, cloud or built-in shape into views, write PNGs");
-  render->add_option("input", ra.input, "Mesh (.off .obj .ply), cloud (.pcd .ply), optionally .gz, or builtin:NAME (mug, box, sphere, torus)")->required();
+  auto* render = app.add_subcommand(
+      "render", "Project a mesh, cloud or built-in shape into views, write PNGs");
+  render
+      ->add_option("input", ra.input,
+                   "Mesh (.off .obj .ply), cloud (.pcd .ply), optionally .gz, or builtin:NAME "
+                   "(mug, box, sphere, torus)")
+      ->required();
   render->add_option("--out", ra.out, "Output folder")->required();
-  render->add_option("--views", ra.views, "40 (the reference grid), K (K views on a sphere), grid:SY,SZ or sphere:K")->capture_default_str();
+  render
+      ->add_option("--views", ra.views,
+                   "40 (the reference grid), K (K views on a sphere), grid:SY,SZ or sphere:K")
+      ->capture_default_str();
   render->add_option("--backend", ra.backend, "cpu, embree or egl")->capture_default_str();
-  render->add_option("--size", ra.size, "Image width and height in pixels")->capture_default_str()->check(CLI::Range(8, 4096));
-  render->add_option("--centre", ra.centre, "paper (centroid, 2.4 rho_max) or ref (box centre, reference distance)")->capture_default_str();
-  render->add_option("--color", ra.coloring, "auto, mask, label, index or depth")->capture_default_str();
-  render->add_option("--surfels", ra.surfels, "Mesh to surfels: vertex or area")->capture_default_str();
-  render->add_option("--radius", ra.radius, "Vertex surfel radius in metres (0 = automatic)")->capture_default_str();
+  render->add_option("--size", ra.size, "Image width and height in pixels")
+      ->capture_default_str()
+      ->check(CLI::Range(8, 4096));
+  render
+      ->add_option("--centre", ra.centre,
+                   "paper (centroid, 2.4 rho_max) or ref (box centre, reference distance)")
+      ->capture_default_str();
+  render->add_option("--color", ra.coloring, "auto, mask, label, index or depth")
+      ->capture_default_str();
+  render->add_option("--surfels", ra.surfels, "Mesh to surfels: vertex or area")
+      ->capture_default_str();
+  render->add_option("--radius", ra.radius, "Vertex surfel radius in metres (0 = automatic)")
+      ->capture_default_str();
   render->add_flag("--cull", ra.cull, "Back-face culling (for partial clouds)");
-  render->add_flag("--label-colors", ra.label_colors, "Cloud colours encode part labels (one colour per part)");
+  render->add_flag("--label-colors", ra.label_colors,
+                   "Cloud colours encode part labels (one colour per part)");
 
   app.add_subcommand("backends", "List the projection backends and whether each runs here");
 

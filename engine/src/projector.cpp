@@ -15,7 +15,9 @@ std::unique_ptr<Projector> make_projector(std::string_view name) {
   throw InvalidInput("projector '" + std::string(name) + "': unknown, expected cpu, embree or egl");
 }
 
-std::vector<std::string> projector_names() { return {"cpu", "embree", "egl"}; }
+std::vector<std::string> projector_names() {
+  return {"cpu", "embree", "egl"};
+}
 
 bool surfel_culled(const Eigen::Vector3f& p_C, const Eigen::Vector3f& n_C,
                    const ProjectOptions& options) {

@@ -58,8 +58,8 @@ struct SoaCloud {
 
 // out = R in + t for three SoA planes (a plain loop the compiler vectorises).
 [[gnu::noinline]] void rotate_planes(float r00, float r01, float r02, float r10, float r11,
-                                     float r12, float r20, float r21, float r22, float t0,
-                                     float t1, float t2, const float* __restrict ix,
+                                     float r12, float r20, float r21, float r22, float t0, float t1,
+                                     float t2, const float* __restrict ix,
                                      const float* __restrict iy, const float* __restrict iz,
                                      float* __restrict ox, float* __restrict oy,
                                      float* __restrict oz, std::size_t n) {
@@ -72,12 +72,14 @@ struct SoaCloud {
 
 // Culling (step 1) and the footprint bounds (step 2) of every surfel, in one branch-free loop
 // the compiler vectorises. A culled surfel gets u_lo > u_hi.
-[[gnu::noinline]] void compute_footprints(
-    const float* __restrict ix, const float* __restrict iy, const float* __restrict iz,
-    const float* __restrict inx, const float* __restrict iny, const float* __restrict inz,
-    const float* __restrict ir, float* __restrict o_ulo, float* __restrict o_uhi,
-    float* __restrict o_vlo, float* __restrict o_vhi, float* __restrict o_zmin, std::size_t n,
-    const Intrinsics& K, float near, float far, bool back_face) {
+[[gnu::noinline]] void compute_footprints(const float* __restrict ix, const float* __restrict iy,
+                                          const float* __restrict iz, const float* __restrict inx,
+                                          const float* __restrict iny, const float* __restrict inz,
+                                          const float* __restrict ir, float* __restrict o_ulo,
+                                          float* __restrict o_uhi, float* __restrict o_vlo,
+                                          float* __restrict o_vhi, float* __restrict o_zmin,
+                                          std::size_t n, const Intrinsics& K, float near, float far,
+                                          bool back_face) {
   const float fx = K.fx, fy = K.fy, cx = K.cx, cy = K.cy;
   // Back-face culling keeps cos < -0.01, otherwise |cos| > 0.01: as -sign * cos > 0.01 with
   // the sign folded into one multiply (sign 0 selects |cos|).
@@ -136,8 +138,8 @@ class TileBounds {
     empty_.resize(n);
     for (int ty = 0; ty < rows_; ++ty)
       for (int tx = 0; tx < cols_; ++tx)
-        empty_[ty * cols_ + tx] = std::min(kTile, width - tx * kTile) *
-                                  std::min(kTile, row1 - row0 - ty * kTile);
+        empty_[ty * cols_ + tx] =
+            std::min(kTile, width - tx * kTile) * std::min(kTile, row1 - row0 - ty * kTile);
   }
   void filled(int col, int row) { --empty_[tile(col, row)]; }
   // The pixels of the rectangle may have changed: their tiles' bounds are stale.
@@ -217,7 +219,8 @@ struct ViewScratch {
     for (int b = 0; b < kBuckets; ++b) bucket_start[b + 1] += bucket_start[b];
     order.resize(bucket_start[kBuckets]);
     for (std::size_t j = 0; j < n; ++j)
-      if (u_lo[j] <= u_hi[j]) order[bucket_start[int((z_min[j] - lo) * scale)]++] = std::uint32_t(j);
+      if (u_lo[j] <= u_hi[j])
+        order[bucket_start[int((z_min[j] - lo) * scale)]++] = std::uint32_t(j);
   }
 
   void prepare(const SoaCloud& s, const Camera& cam, const ProjectOptions& opt) {
@@ -323,7 +326,8 @@ inline int splat_pixels4(const RowSplat& s, const float* lx_p, float* depth,
   if (bits != 0) {
     alignas(16) float t_a[4];
     _mm_store_ps(t_a, t);
-    for (int b = bits; b != 0; b &= b - 1) depth[__builtin_ctz(unsigned(b))] = t_a[__builtin_ctz(unsigned(b))];
+    for (int b = bits; b != 0; b &= b - 1)
+      depth[__builtin_ctz(unsigned(b))] = t_a[__builtin_ctz(unsigned(b))];
   }
   return bits;
 }
@@ -364,8 +368,8 @@ class CpuProjector final : public Projector {
   }
 
  private:
-  static void splat_view(const SoaCloud& s, ViewScratch& f, const Intrinsics& K,
-                         ImageBatch& out, int v, int row0, int row1) {
+  static void splat_view(const SoaCloud& s, ViewScratch& f, const Intrinsics& K, ImageBatch& out,
+                         int v, int row0, int row1) {
     const int w = out.width;
     const std::size_t base = v * out.pixels_per_view();
     std::uint8_t* mask = out.mask.data() + base;
@@ -414,8 +418,8 @@ class CpuProjector final : public Projector {
 #if defined(__SSE2__)
         for (int col = c_lo; col <= c_hi; col += 4) {
           const int valid = std::min(4, c_hi - col + 1);
-          const int bits = splat_pixels4(rs, f.lx.data() + col, drow + col, irow + col, valid,
-                                         col + 4 <= w);
+          const int bits =
+              splat_pixels4(rs, f.lx.data() + col, drow + col, irow + col, valid, col + 4 <= w);
           for (int b = bits; b != 0; b &= b - 1) mark(col + __builtin_ctz(unsigned(b)));
         }
 #else
@@ -430,6 +434,8 @@ class CpuProjector final : public Projector {
 
 }  // namespace
 
-std::unique_ptr<Projector> make_cpu_projector() { return std::make_unique<CpuProjector>(); }
+std::unique_ptr<Projector> make_cpu_projector() {
+  return std::make_unique<CpuProjector>();
+}
 
 }  // namespace partgrasp::detail

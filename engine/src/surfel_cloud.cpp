@@ -35,9 +35,8 @@ int LabelSet::add(std::string name, std::uint8_t r, std::uint8_t g, std::uint8_t
 void default_label_color(int index, std::uint8_t rgb[3]) {
   // A fixed palette of well-separated colours, then golden-ratio hues for the rest.
   static constexpr std::uint8_t kPalette[][3] = {
-      {228, 26, 28},  {55, 126, 184}, {77, 175, 74},  {152, 78, 163}, {255, 127, 0},
-      {166, 86, 40},  {247, 129, 191}, {0, 139, 139}, {153, 153, 0},  {0, 0, 128},
-      {128, 0, 0},    {0, 100, 0}};
+      {228, 26, 28},   {55, 126, 184}, {77, 175, 74}, {152, 78, 163}, {255, 127, 0}, {166, 86, 40},
+      {247, 129, 191}, {0, 139, 139},  {153, 153, 0}, {0, 0, 128},    {128, 0, 0},   {0, 100, 0}};
   constexpr int kCount = sizeof(kPalette) / sizeof(kPalette[0]);
   if (index >= 0 && index < kCount) {
     for (int k = 0; k < 3; ++k) rgb[k] = kPalette[index][k];
@@ -85,8 +84,12 @@ ConstMap3 SurfelCloud::position_matrix() const {
 ConstMap3 SurfelCloud::normal_matrix() const {
   return ConstMap3(normals.data(), 3, Eigen::Index(size()));
 }
-Map3 SurfelCloud::position_matrix() { return Map3(positions.data(), 3, Eigen::Index(size())); }
-Map3 SurfelCloud::normal_matrix() { return Map3(normals.data(), 3, Eigen::Index(size())); }
+Map3 SurfelCloud::position_matrix() {
+  return Map3(positions.data(), 3, Eigen::Index(size()));
+}
+Map3 SurfelCloud::normal_matrix() {
+  return Map3(normals.data(), 3, Eigen::Index(size()));
+}
 
 namespace {
 
@@ -108,8 +111,8 @@ void validate(const SurfelCloud& c, std::string_view what) {
   const std::size_t n = c.radii.size();
   auto size_error = [&](const char* plane, std::size_t got, std::size_t want) {
     std::ostringstream s;
-    s << what << ": " << plane << " has " << got << " values, expected " << want << " ("
-      << n << " surfels)";
+    s << what << ": " << plane << " has " << got << " values, expected " << want << " (" << n
+      << " surfels)";
     throw InvalidInput(s.str());
   };
   if (c.positions.size() != 3 * n) size_error("positions", c.positions.size(), 3 * n);
@@ -125,8 +128,8 @@ void validate(const SurfelCloud& c, std::string_view what) {
       fail(what, i, "normal " + fmt3(nn) + ", expected finite components");
     const float len = std::sqrt(nn[0] * nn[0] + nn[1] * nn[1] + nn[2] * nn[2]);
     if (std::fabs(len - 1.f) > 1e-3f)
-      fail(what, i, "normal " + fmt3(nn) + " has length " + std::to_string(len) +
-                        ", expected unit length");
+      fail(what, i,
+           "normal " + fmt3(nn) + " has length " + std::to_string(len) + ", expected unit length");
     if (!std::isfinite(c.radii[i]) || !(c.radii[i] > 0.f))
       fail(what, i, "radius " + std::to_string(c.radii[i]) + " m, expected > 0");
     if (!c.labels.empty()) {

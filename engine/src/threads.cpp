@@ -24,8 +24,8 @@ void set_thread_count(int threads) {
   g_control.reset();
   g_threads = threads;
   if (threads > 0)
-    g_control = std::make_unique<tbb::global_control>(
-        tbb::global_control::max_allowed_parallelism, std::size_t(threads));
+    g_control = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                      std::size_t(threads));
 }
 
 int thread_count() {

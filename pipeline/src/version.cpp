@@ -2,6 +2,8 @@
 
 namespace partgrasp {
 
-std::string_view version() { return PARTGRASP_VERSION; }
+std::string_view version() {
+  return PARTGRASP_VERSION;
+}
 
 }  // namespace partgrasp

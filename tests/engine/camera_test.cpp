@@ -72,8 +72,8 @@ TEST(ViewSet, ReferenceGridHas40ViewsAnd26Centres) {
     EXPECT_GT(cam.axis_W().dot((f.centre_W - C).normalized()), 1.f - 1e-5f);
     // theta_z is innermost: y axis = (-sin tz, cos tz, 0), spec §1.4.
     const float tz = float(k % 8) * 45.f * float(M_PI) / 180.f;
-    EXPECT_TRUE(cam.X_WC.linear().col(1).isApprox(
-        Eigen::Vector3f(-std::sin(tz), std::cos(tz), 0), 1e-5f));
+    EXPECT_TRUE(
+        cam.X_WC.linear().col(1).isApprox(Eigen::Vector3f(-std::sin(tz), std::cos(tz), 0), 1e-5f));
     centres.insert({std::lround(C.x() * 1e4), std::lround(C.y() * 1e4), std::lround(C.z() * 1e4)});
   }
   EXPECT_EQ(centres.size(), 26u);

@@ -47,8 +47,8 @@ TEST(ImageIo, ContactSheetTilesImagesInOrder) {
   const RgbImage sheet = contact_sheet(images, 3);
   EXPECT_EQ(sheet.width, 3 * 4 + 4 * 2);
   EXPECT_EQ(sheet.height, 2 * 3 + 3 * 2);
-  EXPECT_EQ(sheet.at(2, 2)[0], 0);                // image 0 top-left
-  EXPECT_EQ(sheet.at(2, 2 + 2 * (4 + 2))[0], 20);  // image 2, first row
+  EXPECT_EQ(sheet.at(2, 2)[0], 0);                   // image 0 top-left
+  EXPECT_EQ(sheet.at(2, 2 + 2 * (4 + 2))[0], 20);    // image 2, first row
   EXPECT_EQ(sheet.at(2 + 3 + 2, 2 + 4 + 2)[0], 40);  // image 4, second row
   images.emplace_back(5, 3);
   EXPECT_THROW(contact_sheet(images, 3), InvalidInput);

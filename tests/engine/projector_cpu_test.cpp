@@ -98,7 +98,8 @@ TEST(CpuProjector, FrontoParallelDiscCoversItsAnalyticArea) {
   // A disc of radius 0.1 m at 2 m facing the camera: radius 0.1 * 256 / 2 = 12.8 px.
   SurfelCloud cloud;
   cloud.push_back({0, 0, 0}, {0, 0, -1}, 0.1f);
-  const Camera cam = look_at(Intrinsics::square(256), {0, 0, -2}, {0, 0, 0}, Eigen::Vector3f::UnitY());
+  const Camera cam =
+      look_at(Intrinsics::square(256), {0, 0, -2}, {0, 0, 0}, Eigen::Vector3f::UnitY());
   const ImageBatch img = make_projector("cpu")->project(cloud, std::span(&cam, 1));
   const double area = double(count_foreground(img.mask_view(0)));
   EXPECT_NEAR(area, M_PI * 12.8 * 12.8, 0.03 * M_PI * 12.8 * 12.8);
@@ -111,10 +112,11 @@ TEST(CpuProjector, FrontoParallelDiscCoversItsAnalyticArea) {
 
 TEST(CpuProjector, NearerSurfelWinsAndEqualDepthGoesToLowerIndex) {
   SurfelCloud cloud;
-  cloud.push_back({0, 0, 0.5f}, {0, 0, -1}, 0.1f);   // farther
-  cloud.push_back({0, 0, 0}, {0, 0, -1}, 0.05f);     // nearer, smaller
-  cloud.push_back({0, 0, 0}, {0, 0, -1}, 0.05f);     // same depth as 1: loses the tie
-  const Camera cam = look_at(Intrinsics::square(64), {0, 0, -2}, {0, 0, 0}, Eigen::Vector3f::UnitY());
+  cloud.push_back({0, 0, 0.5f}, {0, 0, -1}, 0.1f);  // farther
+  cloud.push_back({0, 0, 0}, {0, 0, -1}, 0.05f);    // nearer, smaller
+  cloud.push_back({0, 0, 0}, {0, 0, -1}, 0.05f);    // same depth as 1: loses the tie
+  const Camera cam =
+      look_at(Intrinsics::square(64), {0, 0, -2}, {0, 0, 0}, Eigen::Vector3f::UnitY());
   const ImageBatch img = make_projector("cpu")->project(cloud, std::span(&cam, 1));
   EXPECT_EQ(img.index[32 * 64 + 32], 1);
   int seen0 = 0, seen2 = 0;
@@ -126,7 +128,8 @@ TEST(CpuProjector, NearerSurfelWinsAndEqualDepthGoesToLowerIndex) {
 TEST(CpuProjector, CullingRemovesBackFacesAndEdgeOnDiscs) {
   SurfelCloud cloud;
   cloud.push_back({0, 0, 0}, {0, 0, 1}, 0.1f);  // faces away from a camera at z = -2
-  const Camera cam = look_at(Intrinsics::square(64), {0, 0, -2}, {0, 0, 0}, Eigen::Vector3f::UnitY());
+  const Camera cam =
+      look_at(Intrinsics::square(64), {0, 0, -2}, {0, 0, 0}, Eigen::Vector3f::UnitY());
   const auto cpu = make_projector("cpu");
   EXPECT_GT(count_foreground(cpu->project(cloud, std::span(&cam, 1)).mask_view(0)), 0);
   ProjectOptions cull;

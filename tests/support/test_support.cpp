@@ -1,9 +1,9 @@
 #include "test_support.hpp"
 
 #include <atomic>
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
-#include <cmath>
 #include <random>
 
 #include <unistd.h>
@@ -28,7 +28,9 @@ std::optional<fs::path> bish_vectors_dir() {
   return std::nullopt;
 }
 
-fs::path test_data_dir() { return PARTGRASP_TEST_DATA_DIR; }
+fs::path test_data_dir() {
+  return PARTGRASP_TEST_DATA_DIR;
+}
 
 TempDir::TempDir(const std::string& tag) {
   static std::atomic<int> counter{0};

@@ -34,8 +34,8 @@ void write_text(const std::filesystem::path& path, const std::string& text);
 }  // namespace partgrasp::test
 
 // Skips the current test, saying why, when the PSB copy is absent.
-#define PARTGRASP_REQUIRE_PSB(var)                                                  \
-  const auto var##_opt = ::partgrasp::test::psb_dir();                             \
+#define PARTGRASP_REQUIRE_PSB(var)                                                    \
+  const auto var##_opt = ::partgrasp::test::psb_dir();                                \
   if (!var##_opt) GTEST_SKIP() << "../shared/data/psb not present: PSB test skipped"; \
   const std::filesystem::path var = *var##_opt
 

@@ -11,8 +11,8 @@
 namespace partgrasp {
 
 struct Intrinsics {
-  int width = 256;   // pixels
-  int height = 256;  // pixels
+  int width = 256;               // pixels
+  int height = 256;              // pixels
   float fx = 256.f, fy = 256.f;  // pixels
   float cx = 128.f, cy = 128.f;  // pixels
 

@@ -40,12 +40,12 @@ struct LabelSet {
 void default_label_color(int index, std::uint8_t rgb[3]);
 
 struct SurfelCloud {
-  std::vector<float> positions;     // 3N, x y z interleaved per surfel, metres
-  std::vector<float> normals;       // 3N, unit length
-  std::vector<float> radii;         // N, metres, > 0
+  std::vector<float> positions;      // 3N, x y z interleaved per surfel, metres
+  std::vector<float> normals;        // 3N, unit length
+  std::vector<float> radii;          // N, metres, > 0
   std::vector<std::int32_t> labels;  // empty or N; -1 = no label
   std::vector<std::uint8_t> colors;  // empty or 3N, RGB
-  LabelSet label_set;               // names of the label indices used in `labels`
+  LabelSet label_set;                // names of the label indices used in `labels`
 
   std::size_t size() const { return radii.size(); }
   bool empty() const { return radii.empty(); }

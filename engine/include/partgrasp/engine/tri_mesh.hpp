@@ -13,11 +13,11 @@
 namespace partgrasp {
 
 struct TriMesh {
-  std::vector<Eigen::Vector3f> vertices;            // metres (or the file's units)
-  std::vector<std::array<std::int32_t, 3>> faces;   // 0-based vertex indices
-  std::vector<std::int32_t> face_labels;            // empty or one per face; -1 = none
-  std::vector<std::int32_t> vertex_labels;          // empty or one per vertex; -1 = none
-  std::vector<std::uint8_t> vertex_colors;          // empty or 3 per vertex
+  std::vector<Eigen::Vector3f> vertices;           // metres (or the file's units)
+  std::vector<std::array<std::int32_t, 3>> faces;  // 0-based vertex indices
+  std::vector<std::int32_t> face_labels;           // empty or one per face; -1 = none
+  std::vector<std::int32_t> vertex_labels;         // empty or one per vertex; -1 = none
+  std::vector<std::uint8_t> vertex_colors;         // empty or 3 per vertex
   LabelSet label_set;
 
   std::size_t num_vertices() const { return vertices.size(); }
