@@ -17,6 +17,7 @@
 
 #include "partgrasp/engine/camera.hpp"
 #include "partgrasp/engine/error.hpp"
+#include "partgrasp/engine/surfel_cloud.hpp"
 
 namespace partgrasp::detail {
 
@@ -123,6 +124,28 @@ inline void* set_padded_buffer(const EmbreeDevice& device, RTCGeometry geometry,
   rtcReleaseBuffer(buffer);  // the geometry keeps its own reference
   device.check("setting a geometry buffer");
   return data;
+}
+
+// One oriented disc per surfel of `cloud` (radius times `radius_scale`), uncommitted, so the
+// caller may add filter functions first. Shared by the projector and RayScene.
+inline GeometryHandle make_disc_geometry(const EmbreeDevice& device, const SurfelCloud& cloud,
+                                         float radius_scale) {
+  GeometryHandle geometry(rtcNewGeometry(device.get(), RTC_GEOMETRY_TYPE_ORIENTED_DISC_POINT));
+  if (!geometry) device.fail("creating a disc geometry");
+  const std::size_t n = cloud.size();
+  auto* discs = static_cast<float*>(set_padded_buffer(
+      device, geometry.get(), RTC_BUFFER_TYPE_VERTEX, RTC_FORMAT_FLOAT4, 4 * sizeof(float), n));
+  auto* normals = static_cast<float*>(set_padded_buffer(
+      device, geometry.get(), RTC_BUFFER_TYPE_NORMAL, RTC_FORMAT_FLOAT3, 3 * sizeof(float), n));
+  if (discs == nullptr || normals == nullptr) device.fail("allocating disc buffers");
+  for (std::size_t j = 0; j < n; ++j) {
+    discs[4 * j + 0] = cloud.positions[3 * j + 0];
+    discs[4 * j + 1] = cloud.positions[3 * j + 1];
+    discs[4 * j + 2] = cloud.positions[3 * j + 2];
+    discs[4 * j + 3] = cloud.radii[j] * radius_scale;
+  }
+  std::copy(cloud.normals.begin(), cloud.normals.end(), normals);
+  return geometry;
 }
 
 // A half-open pixel rectangle [row0, row1) x [col0, col1).

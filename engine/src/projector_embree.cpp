@@ -239,21 +239,7 @@ class EmbreeProjector final : public Projector {
     if (!scene) device_.fail("creating a scene");
     // Rebuilt on every call and traced only 40 x 256^2 times: a fast build beats a tight tree.
 
-    GeometryHandle geometry(rtcNewGeometry(device, RTC_GEOMETRY_TYPE_ORIENTED_DISC_POINT));
-    if (!geometry) device_.fail("creating the disc geometry");
-    const std::size_t n = cloud.size();
-    auto* discs = static_cast<float*>(set_padded_buffer(
-        device_, geometry.get(), RTC_BUFFER_TYPE_VERTEX, RTC_FORMAT_FLOAT4, 4 * sizeof(float), n));
-    auto* normals = static_cast<float*>(set_padded_buffer(
-        device_, geometry.get(), RTC_BUFFER_TYPE_NORMAL, RTC_FORMAT_FLOAT3, 3 * sizeof(float), n));
-    if (discs == nullptr || normals == nullptr) device_.fail("allocating the disc buffers");
-    for (std::size_t j = 0; j < n; ++j) {
-      discs[4 * j + 0] = cloud.positions[3 * j + 0];
-      discs[4 * j + 1] = cloud.positions[3 * j + 1];
-      discs[4 * j + 2] = cloud.positions[3 * j + 2];
-      discs[4 * j + 3] = cloud.radii[j] * radius_scale;
-    }
-    std::copy(cloud.normals.begin(), cloud.normals.end(), normals);
+    GeometryHandle geometry = make_disc_geometry(device_, cloud, radius_scale);
     rtcSetGeometryIntersectFilterFunction(geometry.get(), &reject_like_the_splatter);
     rtcSetGeometryOccludedFilterFunction(geometry.get(), &record_lowest_tied_index);
     rtcCommitGeometry(geometry.get());

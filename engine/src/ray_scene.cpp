@@ -96,20 +96,7 @@ int RayScene::add_surfels(const SurfelCloud& cloud, float radius_scale) {
   if (n == 0) return impl_->attach(nullptr);
 
   const detail::EmbreeDevice& device = impl_->device;
-  GeometryHandle geometry(rtcNewGeometry(device.get(), RTC_GEOMETRY_TYPE_ORIENTED_DISC_POINT));
-  if (!geometry) device.fail("creating a disc geometry");
-  auto* discs = static_cast<float*>(detail::set_padded_buffer(
-      device, geometry.get(), RTC_BUFFER_TYPE_VERTEX, RTC_FORMAT_FLOAT4, 4 * sizeof(float), n));
-  auto* normals = static_cast<float*>(detail::set_padded_buffer(
-      device, geometry.get(), RTC_BUFFER_TYPE_NORMAL, RTC_FORMAT_FLOAT3, 3 * sizeof(float), n));
-  if (discs == nullptr || normals == nullptr) device.fail("allocating disc buffers");
-  for (std::size_t j = 0; j < n; ++j) {
-    discs[4 * j + 0] = cloud.positions[3 * j + 0];
-    discs[4 * j + 1] = cloud.positions[3 * j + 1];
-    discs[4 * j + 2] = cloud.positions[3 * j + 2];
-    discs[4 * j + 3] = cloud.radii[j] * radius_scale;
-  }
-  std::copy(cloud.normals.begin(), cloud.normals.end(), normals);
+  GeometryHandle geometry = detail::make_disc_geometry(device, cloud, radius_scale);
   return impl_->attach(std::move(geometry));
 }
 

@@ -551,25 +551,7 @@ TEST(CloudIo, DamagedFilesThrowOnlyPartgraspErrors) {
     const std::string format = format_extension(file);
     int errors = 0;
     for (int trial = 0; trial < 400; ++trial) {
-      std::string bad = good;
-      const int edits = 1 + static_cast<int>(rng() % 4);
-      for (int e = 0; e < edits; ++e) {
-        const std::size_t at = rng() % bad.size();
-        switch (rng() % 4) {
-          case 0:
-            bad[at] = static_cast<char>(rng() & 0xff);
-            break;
-          case 1:
-            bad[at] = "0123456789 \n-.e#x"[rng() % 17];
-            break;
-          case 2:
-            bad.resize(at + 1);
-            break;
-          default:
-            bad.insert(at, 1, "9-\n "[rng() % 4]);
-            break;
-        }
-      }
+      const std::string bad = test::damage(good, rng);
       try {
         CloudReadOptions o;
         o.allow_missing_normals = trial % 2 == 0;

@@ -12,6 +12,32 @@
 
 namespace partgrasp::test {
 
+// A damaged copy of `good`: one to four random edits (a byte flipped to anything, a byte set to
+// a character that parses as part of a number, a cut, an inserted digit/sign/newline/space).
+template <class Rng>
+std::string damage(const std::string& good, Rng& rng) {
+  std::string bad = good;
+  const int edits = 1 + static_cast<int>(rng() % 4);
+  for (int e = 0; e < edits; ++e) {
+    const std::size_t at = rng() % bad.size();
+    switch (rng() % 4) {
+      case 0:
+        bad[at] = static_cast<char>(rng() & 0xff);
+        break;
+      case 1:
+        bad[at] = "0123456789 \n-.e#x"[rng() % 17];
+        break;
+      case 2:
+        bad.resize(at + 1);
+        break;
+      default:
+        bad.insert(at, 1, "9-\n "[rng() % 4]);
+        break;
+    }
+  }
+  return bad;
+}
+
 // Runs `f`, expects an exception of type E and returns its what() ("" after a failure).
 template <class E, class F>
 std::string error_of(F&& f) {
