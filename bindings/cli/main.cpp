@@ -88,12 +88,17 @@ int run_render(const RenderArgs& a) {
   nlohmann::json views = nlohmann::json::array();
   for (int v = 0; v < batch.views; ++v) {
     images.push_back(color_view(batch, v, coloring, in.cloud.label_set));
-    char name[32];
+    char name[32], mask_name[32];
     std::snprintf(name, sizeof name, "view_%03d.png", v);
+    std::snprintf(mask_name, sizeof mask_name, "mask_%03d.png", v);
     write_png(fs::path(a.out) / name, images.back());
+    // The binary mask G as the reference stores it (object black on white), beside the picture.
+    if (coloring != ViewColoring::mask)
+      write_png(fs::path(a.out) / mask_name, color_view(batch, v, ViewColoring::mask));
     const Camera& c = cameras[v];
     const Eigen::Vector3f C = c.centre_W(), z = c.axis_W();
     views.push_back({{"file", name},
+                     {"mask_file", coloring != ViewColoring::mask ? mask_name : name},
                      {"centre_W", {C.x(), C.y(), C.z()}},
                      {"axis_W", {z.x(), z.y(), z.z()}},
                      {"object_pixels", count_foreground(batch.mask_view(v))}});
@@ -126,8 +131,8 @@ int run_render(const RenderArgs& a) {
   std::cout << "rendered " << in.cloud.size() << " surfels (" << in.kind << ") into " << batch.views
             << " views of " << a.size << "x" << a.size << " with " << a.backend << " in "
             << seconds * 1e3 << " ms\n"
-            << "wrote " << batch.views << " PNGs, contact_sheet.png and render.json to " << a.out
-            << "\n";
+            << "wrote view_*.png" << (coloring != ViewColoring::mask ? ", mask_*.png" : "")
+            << ", contact_sheet.png and render.json to " << a.out << "\n";
   return kOk;
 }
 
