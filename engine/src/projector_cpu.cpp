@@ -349,8 +349,11 @@ class CpuProjector final : public Projector {
     validate(cloud);
     const auto [w, h] = common_image_size(cameras);
     const int V = static_cast<int>(cameras.size());
-    out.reset(V, w, h, cloud.has_labels());
-    if (V == 0 || cloud.empty()) return;
+    if (V == 0 || cloud.empty()) {
+      out.reset(V, w, h, cloud.has_labels());
+      return;
+    }
+    out.resize_uncleared(V, w, h, cloud.has_labels());  // each task clears its own rows
 
     const SoaCloud soa(cloud, options.radius_scale);
     tbb::enumerable_thread_specific<ViewScratch> scratch;
@@ -361,8 +364,10 @@ class CpuProjector final : public Projector {
       ViewScratch& vs = scratch.local();  // reused across views
       for (int task = r.begin(); task != r.end(); ++task) {
         const int v = task / bands, b = task % bands;
+        const int row0 = h * b / bands, row1 = h * (b + 1) / bands;
+        out.clear_rows(v, row0, row1);
         vs.prepare(soa, cameras[v], options);
-        splat_view(soa, vs, cameras[v].K, out, v, h * b / bands, h * (b + 1) / bands);
+        splat_view(soa, vs, cameras[v].K, out, v, row0, row1);
       }
     });
   }

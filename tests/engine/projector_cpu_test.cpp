@@ -161,6 +161,24 @@ TEST(CpuProjector, ResultIsIdenticalOnAnyThreadCount) {
   EXPECT_EQ(one_view.depth, many_view.depth);
 }
 
+TEST(CpuProjector, ReusedOutputBatchGivesTheSameImagesAsAFreshOne) {
+  const auto cpu = make_projector("cpu");
+  const SurfelCloud a = test::random_cloud(300, 11, 0.05f, 0.2f, 2);
+  const SurfelCloud b = test::sphere_cloud(2000, 0.7f, 0.04f);  // no labels, other extent
+  const auto cams = grid_for(a, 64);
+  ImageBatch reused;
+  cpu->project_into(a, cams, {}, reused);
+  cpu->project_into(b, std::span(cams).first(3), {}, reused);  // fewer views: row bands
+  const ImageBatch fresh = cpu->project(b, std::span(cams).first(3));
+  EXPECT_EQ(reused.views, 3);
+  EXPECT_TRUE(reused.label.empty());
+  EXPECT_EQ(reused.mask, fresh.mask);
+  EXPECT_EQ(reused.index, fresh.index);
+  EXPECT_EQ(reused.depth, fresh.depth);
+  cpu->project_into(SurfelCloud{}, cams, {}, reused);  // empty cloud: empty images
+  EXPECT_EQ(count_foreground(reused.mask_view(0)), 0);
+}
+
 TEST(CpuProjector, RejectsInvalidCloudsAndMixedImageSizes) {
   const auto cpu = make_projector("cpu");
   SurfelCloud bad = test::sphere_cloud(10, 1.f, 0.1f);
