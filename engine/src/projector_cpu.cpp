@@ -126,7 +126,7 @@ struct SoaCloud {
 // is the exact largest depth, recomputed lazily after writes.
 class TileBounds {
  public:
-  static constexpr int kTile = 8;
+  static constexpr int kTile = 4;  // a multiple of 4 (the SSE scan)
 
   void reset(int width, int row0, int row1) {
     width_ = width, row0_ = row0, row1_ = row1;
@@ -178,7 +178,7 @@ class TileBounds {
       __m128 m4 = _mm_setzero_ps();
       for (int r = row0_ + ty * kTile; r < r_end; ++r) {
         const float* row = depth + std::size_t(r) * width_ + c0;
-        m4 = _mm_max_ps(m4, _mm_max_ps(_mm_loadu_ps(row), _mm_loadu_ps(row + 4)));
+        for (int c = 0; c < kTile; c += 4) m4 = _mm_max_ps(m4, _mm_loadu_ps(row + c));
       }
       alignas(16) float v[4];
       _mm_store_ps(v, m4);
