@@ -11,6 +11,12 @@ target_compile_definitions(partgrasp_test_support PRIVATE
   PARTGRASP_SHARED_DIR="${PARTGRASP_SHARED_DIR}"
   PARTGRASP_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 
+# Built without EGL, the EGL tests skip (saying why) instead of failing.
+set(_test_env "")
+if(NOT PARTGRASP_WITH_EGL)
+  set(_test_env "PARTGRASP_ALLOW_NO_EGL=1")
+endif()
+
 # One test program per file: tests/<layer>/<name>_test.cpp -> <layer>_<name>_test.
 foreach(layer kernels engine pipeline)
   file(GLOB _tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/*_test.cpp)
@@ -20,7 +26,8 @@ foreach(layer kernels engine pipeline)
     add_executable(${_exe} ${_src})
     target_link_libraries(${_exe} PRIVATE partgrasp::${layer} partgrasp_test_support
       GTest::gtest_main partgrasp_flags)
-    gtest_discover_tests(${_exe} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${layer})
+    gtest_discover_tests(${_exe} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${layer}
+      ENVIRONMENT "${_test_env}")
   endforeach()
 endforeach()
 
@@ -33,8 +40,14 @@ if(TARGET engine_pcl_convert_test)
 endif()
 
 # The CLI, run as a user would.
+set(_cli_backends "cpu;embree")
+if(PARTGRASP_WITH_EGL)
+  list(APPEND _cli_backends egl)
+endif()
+string(REPLACE ";" "," _cli_backends "${_cli_backends}")
 add_test(NAME cli.render_builtin
   COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:partgrasp> -DWORK=${CMAKE_CURRENT_BINARY_DIR}
+          -DBACKENDS=${_cli_backends}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/render_builtin.cmake)
 add_test(NAME cli.bad_input
   COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:partgrasp> -DWORK=${CMAKE_CURRENT_BINARY_DIR}

@@ -1,6 +1,7 @@
-# `partgrasp render builtin:mug` on every backend that runs here writes 40 PNGs, a contact
+# `partgrasp render builtin:mug` on every backend built (-DBACKENDS=cpu,embree,egl) writes 40 PNGs, a contact
 # sheet and a JSON report whose views all show the object.
-foreach(backend cpu embree egl)
+string(REPLACE "," ";" BACKENDS "${BACKENDS}")
+foreach(backend IN LISTS BACKENDS)
   set(out ${WORK}/cli_render_${backend})
   file(REMOVE_RECURSE ${out})
   execute_process(COMMAND ${EXE} render builtin:mug --views 40 --out ${out} --backend ${backend}
