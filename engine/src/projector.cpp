@@ -36,6 +36,14 @@ std::pair<int, int> common_image_size(std::span<const Camera> cameras) {
   if (w <= 0 || h <= 0)
     throw InvalidInput("camera 0: image size " + std::to_string(w) + "x" + std::to_string(h) +
                        ", expected positive");
+  for (std::size_t i = 0; i < cameras.size(); ++i) {
+    const Camera& c = cameras[i];
+    const bool finite = c.X_WC.matrix().allFinite() && std::isfinite(c.K.cx) &&
+                        std::isfinite(c.K.cy) && std::isfinite(c.K.fx) && std::isfinite(c.K.fy);
+    if (!finite || !(c.K.fx > 0.f) || !(c.K.fy > 0.f))
+      throw InvalidInput("camera " + std::to_string(i) +
+                         ": expected a finite pose and intrinsics with fx, fy > 0");
+  }
   for (std::size_t i = 1; i < cameras.size(); ++i)
     if (cameras[i].K.width != w || cameras[i].K.height != h)
       throw InvalidInput("camera " + std::to_string(i) + ": image size " +

@@ -192,6 +192,9 @@ TEST(CpuProjector, RejectsInvalidCloudsAndMixedImageSizes) {
   }
   cams[3].K = Intrinsics::square(64);
   EXPECT_THROW(cpu->project(test::sphere_cloud(10, 1.f, 0.1f), cams), InvalidInput);
+  cams[3].K = cams[0].K;
+  cams[5].X_WC.translation().x() = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_THROW(cpu->project(test::sphere_cloud(10, 1.f, 0.1f), cams), InvalidInput);
   EXPECT_THROW(make_projector("vulkan"), InvalidInput);
 }
 

@@ -59,7 +59,8 @@ std::vector<std::string> projector_names();
 bool surfel_culled(const Eigen::Vector3f& p_C, const Eigen::Vector3f& n_C,
                    const ProjectOptions& options);
 
-// Throws InvalidInput unless all cameras share one positive image size; returns it.
+// Throws InvalidInput unless all cameras share one positive image size and have finite poses
+// and intrinsics with fx, fy > 0; returns the size.
 std::pair<int, int> common_image_size(std::span<const Camera> cameras);
 
 }  // namespace partgrasp
