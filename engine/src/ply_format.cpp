@@ -256,6 +256,28 @@ void BodyReader::skip(int element) {
   read(element, {}, -1);
 }
 
+namespace {
+
+// Sizes d's columns (and list offsets) for n records and returns, per property of e, the column
+// it is read into (-1: skipped). Shared by the ascii and binary readers.
+std::vector<int> prepare_columns(const Element& e, std::span<const int> scalars, int list,
+                                 std::size_t n, ElementData& d) {
+  std::vector<int> slot(e.properties.size(), -1);
+  d.columns.resize(scalars.size());
+  for (std::size_t k = 0; k < scalars.size(); ++k)
+    if (scalars[k] >= 0) {
+      slot[static_cast<std::size_t>(scalars[k])] = static_cast<int>(k);
+      d.columns[k].resize(n);
+    }
+  if (list >= 0) {
+    d.list_offsets.reserve(n + 1);
+    d.list_offsets.push_back(0);
+  }
+  return slot;
+}
+
+}  // namespace
+
 ElementData BodyReader::read_ascii(const Element& e, std::span<const int> scalars, int list) {
   ElementData d;
   d.element = e.name;
@@ -271,17 +293,7 @@ ElementData BodyReader::read_ascii(const Element& e, std::span<const int> scalar
                          " records, more than the " + std::to_string(remaining) +
                          " bytes left can hold (truncated file or wrong count)");
   const std::size_t n = static_cast<std::size_t>(e.count);
-  std::vector<int> slot(e.properties.size(), -1);
-  d.columns.resize(scalars.size());
-  for (std::size_t k = 0; k < scalars.size(); ++k)
-    if (scalars[k] >= 0) {
-      slot[static_cast<std::size_t>(scalars[k])] = static_cast<int>(k);
-      d.columns[k].resize(n);
-    }
-  if (list >= 0) {
-    d.list_offsets.reserve(n + 1);
-    d.list_offsets.push_back(0);
-  }
+  const std::vector<int> slot = prepare_columns(e, scalars, list, n, d);
   d.lines.resize(n);
 
   LineCursor cur(bytes_.substr(pos_), file_, line_ + 1);
@@ -358,17 +370,7 @@ ElementData BodyReader::read_binary(const Element& e, std::span<const int> scala
                          " of " + std::to_string(e.count) + " (truncated file?)");
   }
   const std::size_t n = static_cast<std::size_t>(e.count);
-  std::vector<int> slot(e.properties.size(), -1);
-  d.columns.resize(scalars.size());
-  for (std::size_t k = 0; k < scalars.size(); ++k)
-    if (scalars[k] >= 0) {
-      slot[static_cast<std::size_t>(scalars[k])] = static_cast<int>(k);
-      d.columns[k].resize(n);
-    }
-  if (list >= 0) {
-    d.list_offsets.reserve(n + 1);
-    d.list_offsets.push_back(0);
-  }
+  const std::vector<int> slot = prepare_columns(e, scalars, list, n, d);
 
   const char* const end = bytes_.data() + bytes_.size();
   const char* p = bytes_.data() + pos_;
