@@ -27,6 +27,17 @@ void check_planes(const SurfelCloud& cloud, bool with_normals, const char* fn) {
   if (with_normals && cloud.normals.size() != 3 * n) bad("normals", cloud.normals.size());
 }
 
+// Surfel i's position and normal into a PCL point with x y z and normal_x normal_y normal_z.
+template <class Point>
+void copy_position_and_normal(const SurfelCloud& cloud, std::size_t i, Point& p) {
+  p.x = cloud.positions[3 * i];
+  p.y = cloud.positions[3 * i + 1];
+  p.z = cloud.positions[3 * i + 2];
+  p.normal_x = cloud.normals[3 * i];
+  p.normal_y = cloud.normals[3 * i + 1];
+  p.normal_z = cloud.normals[3 * i + 2];
+}
+
 }  // namespace
 
 pcl::PointCloud<pcl::PointSurfel> to_pcl_surfels(const SurfelCloud& cloud) {
@@ -37,12 +48,7 @@ pcl::PointCloud<pcl::PointSurfel> to_pcl_surfels(const SurfelCloud& cloud) {
   const bool coloured = cloud.colors.size() == 3 * n && n > 0;
   for (std::size_t i = 0; i < n; ++i) {
     pcl::PointSurfel& p = out[i];
-    p.x = cloud.positions[3 * i];
-    p.y = cloud.positions[3 * i + 1];
-    p.z = cloud.positions[3 * i + 2];
-    p.normal_x = cloud.normals[3 * i];
-    p.normal_y = cloud.normals[3 * i + 1];
-    p.normal_z = cloud.normals[3 * i + 2];
+    copy_position_and_normal(cloud, i, p);
     p.radius = cloud.radii[i];
     p.confidence = 0.f;
     p.curvature = 0.f;
@@ -109,12 +115,7 @@ pcl::PointCloud<pcl::PointNormal> to_pcl_point_normals(const SurfelCloud& cloud)
   out.resize(cloud.size());
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     pcl::PointNormal& p = out[i];
-    p.x = cloud.positions[3 * i];
-    p.y = cloud.positions[3 * i + 1];
-    p.z = cloud.positions[3 * i + 2];
-    p.normal_x = cloud.normals[3 * i];
-    p.normal_y = cloud.normals[3 * i + 1];
-    p.normal_z = cloud.normals[3 * i + 2];
+    copy_position_and_normal(cloud, i, p);
     p.curvature = 0.f;
   }
   set_organisation(out);
