@@ -70,17 +70,29 @@ struct SoaCloud {
   }
 }
 
+// ceil and floor to int for values clamped to +-1e6 (images are far smaller; beyond is
+// off-screen), written without floor/ceil calls so the footprint loop vectorises on SSE2.
+inline int ceil_to_int(float x) {
+  x = std::clamp(x, -1e6f, 1e6f);
+  const int i = int(x);
+  return i + (float(i) < x);
+}
+inline int floor_to_int(float x) {
+  x = std::clamp(x, -1e6f, 1e6f);
+  const int i = int(x);
+  return i - (float(i) > x);
+}
+
 // Culling (step 1) and the footprint bounds (step 2) of every surfel, in one branch-free loop
-// the compiler vectorises. A culled surfel gets u_lo > u_hi.
-[[gnu::noinline]] void compute_footprints(const float* __restrict ix, const float* __restrict iy,
-                                          const float* __restrict iz, const float* __restrict inx,
-                                          const float* __restrict iny, const float* __restrict inz,
-                                          const float* __restrict ir, float* __restrict o_ulo,
-                                          float* __restrict o_uhi, float* __restrict o_vlo,
-                                          float* __restrict o_vhi, float* __restrict o_zmin,
-                                          std::size_t n, const Intrinsics& K, float near, float far,
-                                          bool back_face) {
+// the compiler vectorises. A culled surfel gets c_lo > c_hi.
+[[gnu::noinline]] void compute_footprints(
+    const float* __restrict ix, const float* __restrict iy, const float* __restrict iz,
+    const float* __restrict inx, const float* __restrict iny, const float* __restrict inz,
+    const float* __restrict ir, std::int32_t* __restrict o_clo, std::int32_t* __restrict o_chi,
+    std::int32_t* __restrict o_rlo, std::int32_t* __restrict o_rhi, float* __restrict o_zmin,
+    std::size_t n, const Intrinsics& K, float near, float far, bool back_face) {
   const float fx = K.fx, fy = K.fy, cx = K.cx, cy = K.cy;
+  const int last_col = K.width - 1, last_row = K.height - 1;
   // Back-face culling keeps cos < -0.01, otherwise |cos| > 0.01: as -sign * cos > 0.01 with
   // the sign folded into one multiply (sign 0 selects |cos|).
   const float cull_sign = back_face ? 1.f : 0.f;
@@ -115,8 +127,12 @@ struct SoaCloud {
     uh = bounded ? std::min(uh, fx * ax1 + cx + 1.f) : uh;
     vl = bounded ? std::max(vl, fy * ay0 + cy - 1.f) : vl;
     vh = bounded ? std::min(vh, fy * ay1 + cy + 1.f) : vh;
-    o_ulo[j] = kept ? ul : 1.f, o_uhi[j] = kept ? uh : -1.f;  // u_lo > u_hi: culled
-    o_vlo[j] = vl, o_vhi[j] = vh;
+    // The first and last pixel whose centre (k + 0.5) lies in [lo, hi], clamped to the image.
+    const int c_lo = std::max(0, ceil_to_int(ul - 0.5f));
+    const int c_hi = std::min(last_col, floor_to_int(uh - 0.5f));
+    o_clo[j] = kept ? c_lo : 1, o_chi[j] = kept ? c_hi : 0;  // c_lo > c_hi: nothing to draw
+    o_rlo[j] = std::max(0, ceil_to_int(vl - 0.5f));
+    o_rhi[j] = std::min(last_row, floor_to_int(vh - 0.5f));
     o_zmin[j] = z0;  // no point of the disc is nearer
   }
 }
@@ -196,9 +212,10 @@ class TileBounds {
 };
 
 // Per-thread scratch for one view: the cloud in the camera frame and each surfel's footprint
-// (u_lo > u_hi marks a culled surfel).
+// (c_lo > c_hi marks a culled surfel).
 struct ViewScratch {
-  std::vector<float> x, y, z, nx, ny, nz, u_lo, u_hi, v_lo, v_hi, z_min, lx;
+  std::vector<float> x, y, z, nx, ny, nz, z_min, lx;
+  std::vector<std::int32_t> c_lo, c_hi, r_lo, r_hi;  // pixel footprint; c_lo > c_hi: culled
   std::vector<std::uint32_t> order, bucket_start;
   TileBounds tiles;
 
@@ -209,23 +226,24 @@ struct ViewScratch {
     const std::size_t n = z.size();
     float lo = std::numeric_limits<float>::infinity(), hi = -lo;
     for (std::size_t j = 0; j < n; ++j)
-      if (u_lo[j] <= u_hi[j]) lo = std::min(lo, z_min[j]), hi = std::max(hi, z_min[j]);
+      if (c_lo[j] <= c_hi[j]) lo = std::min(lo, z_min[j]), hi = std::max(hi, z_min[j]);
     order.clear();
     if (!(lo <= hi)) return;
     const float scale = hi > lo ? (kBuckets - 1) / (hi - lo) : 0.f;
     bucket_start.assign(kBuckets + 1, 0);
     for (std::size_t j = 0; j < n; ++j)
-      if (u_lo[j] <= u_hi[j]) ++bucket_start[1 + int((z_min[j] - lo) * scale)];
+      if (c_lo[j] <= c_hi[j]) ++bucket_start[1 + int((z_min[j] - lo) * scale)];
     for (int b = 0; b < kBuckets; ++b) bucket_start[b + 1] += bucket_start[b];
     order.resize(bucket_start[kBuckets]);
     for (std::size_t j = 0; j < n; ++j)
-      if (u_lo[j] <= u_hi[j])
+      if (c_lo[j] <= c_hi[j])
         order[bucket_start[int((z_min[j] - lo) * scale)]++] = std::uint32_t(j);
   }
 
   void prepare(const SoaCloud& s, const Camera& cam, const ProjectOptions& opt) {
     const std::size_t n = s.x.size();
-    for (auto* v : {&x, &y, &z, &nx, &ny, &nz, &u_lo, &u_hi, &v_lo, &v_hi, &z_min}) v->resize(n);
+    for (auto* v : {&x, &y, &z, &nx, &ny, &nz, &z_min}) v->resize(n);
+    for (auto* v : {&c_lo, &c_hi, &r_lo, &r_hi}) v->resize(n);
     const Eigen::Isometry3f X_CW = cam.X_CW();
     const Eigen::Matrix3f R = X_CW.linear();
     const Eigen::Vector3f t = X_CW.translation();
@@ -241,25 +259,13 @@ struct ViewScratch {
     rotate_planes(r00, r01, r02, r10, r11, r12, r20, r21, r22, 0.f, 0.f, 0.f, s.nx.data(),
                   s.ny.data(), s.nz.data(), nx.data(), ny.data(), nz.data(), n);
     compute_footprints(x.data(), y.data(), z.data(), nx.data(), ny.data(), nz.data(), s.r.data(),
-                       u_lo.data(), u_hi.data(), v_lo.data(), v_hi.data(), z_min.data(), n, cam.K,
+                       c_lo.data(), c_hi.data(), r_lo.data(), r_hi.data(), z_min.data(), n, cam.K,
                        near, far, back_face);
     // Camera-frame ray x per column, with 3 spare entries for the 4-wide path.
     lx.resize(cam.K.width + 3);
     for (int col = 0; col < cam.K.width + 3; ++col) lx[col] = (col + 0.5f - cx) / fx;
   }
 };
-
-// First and last pixel whose centre lies in [lo, hi] (pixel k has its centre at k + 0.5),
-// clamped to [first, last]. Written without floor/ceil calls, which SSE2 lacks.
-inline void pixel_span(float lo, float hi, int first, int last, int& a, int& b) {
-  constexpr float kBig = 1e6f;  // images are far smaller; anything beyond is off-screen
-  lo = std::clamp(lo - 0.5f, -kBig, kBig), hi = std::clamp(hi - 0.5f, -kBig, kBig);
-  int lo_i = int(lo);
-  lo_i += float(lo_i) < lo;  // ceil
-  int hi_i = int(hi);
-  hi_i -= float(hi_i) > hi;  // floor
-  a = std::max(first, lo_i), b = std::min(last, hi_i);
-}
 
 // The per-surfel, per-row constants of the pixel test (spec §1.5 steps 3-4).
 struct RowSplat {
@@ -388,9 +394,8 @@ class CpuProjector final : public Projector {
     tiles.reset(w, row0, row1);
 
     for (const std::uint32_t j : f.order) {
-      int c_lo, c_hi, r_lo, r_hi;
-      pixel_span(f.u_lo[j], f.u_hi[j], 0, w - 1, c_lo, c_hi);
-      pixel_span(f.v_lo[j], f.v_hi[j], row0, row1 - 1, r_lo, r_hi);
+      const int c_lo = f.c_lo[j], c_hi = f.c_hi[j];
+      const int r_lo = std::max(row0, f.r_lo[j]), r_hi = std::min(row1 - 1, f.r_hi[j]);
       if (c_lo > c_hi || r_lo > r_hi) continue;
       // Hidden behind what is drawn already (no disc point can be as near): skip the pixels.
       if (tiles.all_nearer_than(f.z_min[j] * (1.f / kDepthNear), c_lo, c_hi, r_lo, r_hi, depth))
