@@ -33,17 +33,10 @@ ImageBatch brute_force_project(const SurfelCloud& cloud, std::span<const Camera>
           const Eigen::Vector3f p = X_CW.linear() * cloud.position(j) + X_CW.translation();
           const Eigen::Vector3f n = X_CW.linear() * cloud.normal(j);
           if (surfel_culled(p, n, opt)) continue;
-          const float r = cloud.radii[j] * opt.radius_scale;
-          // Step 2: the pixel centre lies in the square of side 2 r f / z.
-          const float u0 = cam.K.fx * p.x() / p.z() + cam.K.cx;
-          const float v0 = cam.K.fy * p.y() / p.z() + cam.K.cy;
-          const float hx = r * cam.K.fx / p.z(), hy = r * cam.K.fy / p.z();
-          if (std::fabs(col + 0.5f - u0) > hx || std::fabs(row + 0.5f - v0) > hy) continue;
-          // Step 3: the pixel ray meets the disc, not at a grazing angle.
-          const Eigen::Vector3f l = cam.pixel_ray_C(row, col);
-          if (std::fabs(l.normalized().dot(n.normalized())) < 0.05f) continue;
-          const float t = p.dot(n) / l.dot(n);
-          if (t <= 0 || (t * l - p).squaredNorm() > r * r) continue;
+          const auto hit =
+              test::disc_hit_depth(cam, p, n, cloud.radii[j] * opt.radius_scale, row, col);
+          if (!hit) continue;
+          const float t = *hit;
           // Step 4: nearest depth; depths within a relative 1e-5 keep the lower index.
           if (t < best * (1.f - 1e-5f)) best = t, best_j = int(j);
         }

@@ -20,6 +20,7 @@
 #include "partgrasp/engine/threads.hpp"
 #include "partgrasp/engine/view_set.hpp"
 #include "partgrasp/kernels/mask_view.hpp"
+#include "test_support.hpp"
 
 namespace partgrasp {
 namespace {
@@ -282,7 +283,7 @@ SurfelCloud coplanar_grid(unsigned seed) {
 }
 
 // Per pixel, the lowest index among the surfels whose disc covers the pixel centre (spec §1.5
-// steps 1-3 as the brute force of projector_cpu_test.cpp writes them), -1 where none does; and
+// steps 1-3 as test::disc_hit_depth writes them), -1 where none does; and
 // how many discs cover it. Visits each surfel's step-2 square only.
 struct Coverage {
   std::vector<std::int32_t> lowest;
@@ -306,13 +307,7 @@ Coverage brute_force_coverage(const SurfelCloud& cloud, const Camera& cam,
     const int r0 = std::max(0, int(std::floor(v0 - hy))), r1 = std::min(h - 1, int(v0 + hy));
     for (int row = r0; row <= r1; ++row) {
       for (int col = c0; col <= c1; ++col) {
-        // Step 2: the pixel centre lies in the square of side 2 r f / z.
-        if (std::fabs(col + 0.5f - u0) > hx || std::fabs(row + 0.5f - v0) > hy) continue;
-        // Step 3: the pixel ray meets the disc, not at a grazing angle.
-        const Eigen::Vector3f l = cam.pixel_ray_C(row, col);
-        if (std::fabs(l.normalized().dot(n.normalized())) < 0.05f) continue;
-        const float t = p.dot(n) / l.dot(n);
-        if (t <= 0 || (t * l - p).squaredNorm() > r * r) continue;
+        if (!test::disc_hit_depth(cam, p, n, r, row, col)) continue;
         const std::size_t px = std::size_t(row) * w + col;
         ++out.count[px];
         if (out.lowest[px] < 0 || out.lowest[px] > std::int32_t(j))

@@ -101,3 +101,22 @@ SurfelCloud random_cloud(int n, std::uint64_t seed, float r_min, float r_max, in
 }
 
 }  // namespace partgrasp::test
+
+namespace partgrasp::test {
+
+std::optional<float> disc_hit_depth(const Camera& cam, const Eigen::Vector3f& p,
+                                    const Eigen::Vector3f& n, float r, int row, int col) {
+  // Step 2: the pixel centre lies in the square of side 2 r f / z.
+  const float u0 = cam.K.fx * p.x() / p.z() + cam.K.cx;
+  const float v0 = cam.K.fy * p.y() / p.z() + cam.K.cy;
+  const float hx = r * cam.K.fx / p.z(), hy = r * cam.K.fy / p.z();
+  if (std::fabs(col + 0.5f - u0) > hx || std::fabs(row + 0.5f - v0) > hy) return std::nullopt;
+  // Step 3: the pixel ray meets the disc, not at a grazing angle.
+  const Eigen::Vector3f l = cam.pixel_ray_C(row, col);
+  if (std::fabs(l.normalized().dot(n.normalized())) < 0.05f) return std::nullopt;
+  const float t = p.dot(n) / l.dot(n);
+  if (t <= 0 || (t * l - p).squaredNorm() > r * r) return std::nullopt;
+  return t;
+}
+
+}  // namespace partgrasp::test

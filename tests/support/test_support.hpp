@@ -39,9 +39,18 @@ void write_text(const std::filesystem::path& path, const std::string& text);
   if (!var##_opt) GTEST_SKIP() << "../shared/data/psb not present: PSB test skipped"; \
   const std::filesystem::path var = *var##_opt
 
+#include "partgrasp/engine/camera.hpp"
 #include "partgrasp/engine/surfel_cloud.hpp"
 
 namespace partgrasp::test {
+
+// Spec §1.5 steps 2-3 written plainly, the reference the projector tests check backends
+// against: for a surfel (centre p_C, normal n_C, radius r, camera frame, not culled) the depth
+// t of its hit on the ray through the centre of pixel (row, col), or nullopt where the pixel
+// centre lies outside the square of side 2 r f / z, the ray grazes the disc (|cos| < 0.05), or
+// misses it.
+std::optional<float> disc_hit_depth(const Camera& cam, const Eigen::Vector3f& p_C,
+                                    const Eigen::Vector3f& n_C, float r, int row, int col);
 
 // n surfels on a sphere (Fibonacci points), outward normals, radius `surfel_radius`.
 SurfelCloud sphere_cloud(int n, float sphere_radius, float surfel_radius,
