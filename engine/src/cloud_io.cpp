@@ -691,21 +691,10 @@ CloudFile parse_ply_cloud(std::string_view bytes, const std::string& name,
         for (int a = 0; a < 3; ++a) raw.normals[3 * i + a] = d.columns[3 + a][i];
     }
     if (props[6] >= 0) raw.radius = std::move(d.columns[6]);
-    if (n_rgb == 3) {
-      raw.rgb.resize(3 * n);
-      for (int k = 0; k < 3; ++k) {
-        const bool integral =
-            ply::is_integral(ve.properties[static_cast<std::size_t>(props[7 + k])].type);
-        for (std::size_t i = 0; i < n; ++i) {
-          double c = d.columns[7 + k][i];
-          if (!integral) c = std::round(c * 255.0);
-          if (!(c >= 0 && c <= 255))
-            raw.fail(i, "colour channel " + describe_float(d.columns[7 + k][i]) +
-                            (integral ? ", expected 0..255" : ", expected 0..1"));
-          raw.rgb[3 * i + k] = static_cast<std::uint8_t>(c);
-        }
-      }
-    }
+    if (n_rgb == 3)
+      ply::decode_colors(
+          d, ve, &props[7], 7, [&](std::size_t i, const std::string& what) { raw.fail(i, what); },
+          raw.rgb);
     if (label_prop[0] >= 0) raw.label = std::move(d.columns[10]);
   }
   body.finish();

@@ -354,22 +354,13 @@ TriMesh parse_ply_mesh(std::string_view bytes, const std::string& name) {
                                                      ", expected a finite number");
           mesh.vertices[i][a] = v;
         }
-      if (n_rgb == 3) {
-        mesh.vertex_colors.resize(3 * n);
-        for (int k = 0; k < 3; ++k) {
-          const bool integral =
-              ply::is_integral(ve.properties[static_cast<std::size_t>(vprops[3 + k])].type);
-          for (std::size_t i = 0; i < n; ++i) {
-            double c = d.columns[3 + k][i];
-            if (!integral) c = std::round(c * 255.0);
-            if (!(c >= 0 && c <= 255))
-              d.fail(static_cast<std::int64_t>(i),
-                     "colour channel " + describe_float(d.columns[3 + k][i]) +
-                         (integral ? ", expected 0..255" : ", expected 0..1"));
-            mesh.vertex_colors[3 * i + k] = static_cast<std::uint8_t>(c);
-          }
-        }
-      }
+      if (n_rgb == 3)
+        ply::decode_colors(
+            d, ve, &vprops[3], 3,
+            [&](std::size_t i, const std::string& what) {
+              d.fail(static_cast<std::int64_t>(i), what);
+            },
+            mesh.vertex_colors);
       if (vprops[6] >= 0) {
         mesh.vertex_labels.resize(n);
         for (std::size_t i = 0; i < n; ++i)

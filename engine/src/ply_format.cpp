@@ -2,10 +2,12 @@
 
 #include <bit>
 #include <charconv>
+#include <cmath>
 #include <cstring>
 #include <limits>
 
 #include "binary_bytes.hpp"
+#include "io_common.hpp"
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/engine/file_bytes.hpp"
 
@@ -522,6 +524,27 @@ void Writer::end_record() {
     out_.back() = '\n';
   else
     out_ += '\n';
+}
+
+void decode_colors(const ElementData& d, const Element& element, const int property_index[3],
+                   int first_column,
+                   const std::function<void(std::size_t, const std::string&)>& fail,
+                   std::vector<std::uint8_t>& rgb) {
+  const auto n = static_cast<std::size_t>(d.count);
+  rgb.resize(3 * n);
+  for (int k = 0; k < 3; ++k) {
+    const bool integral =
+        is_integral(element.properties[static_cast<std::size_t>(property_index[k])].type);
+    const std::vector<double>& column = d.columns[static_cast<std::size_t>(first_column + k)];
+    for (std::size_t i = 0; i < n; ++i) {
+      double c = column[i];
+      if (!integral) c = std::round(c * 255.0);
+      if (!(c >= 0 && c <= 255))
+        fail(i, "colour channel " + describe_float(column[i]) +
+                    (integral ? ", expected 0..255" : ", expected 0..1"));
+      rgb[3 * i + k] = static_cast<std::uint8_t>(c);
+    }
+  }
 }
 
 }  // namespace partgrasp::detail::ply

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -103,5 +104,14 @@ class Writer {
   Encoding encoding_;
   std::string out_;
 };
+
+// Vertex colours from the three colour columns d.columns[first_column + k] (k = r, g, b; the
+// properties `property_index[k]` of `element`): integral channels as 0..255, float channels
+// as 0..1 scaled to 0..255. Writes 3 bytes per record into `rgb`; a channel out of range calls
+// fail(record, what), which must throw.
+void decode_colors(const ElementData& d, const Element& element, const int property_index[3],
+                   int first_column,
+                   const std::function<void(std::size_t, const std::string&)>& fail,
+                   std::vector<std::uint8_t>& rgb);
 
 }  // namespace partgrasp::detail::ply
