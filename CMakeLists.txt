@@ -27,6 +27,10 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(PCL 1.13 REQUIRED COMPONENTS common io features search kdtree)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
+# Boykov-Kolmogorov max-flow (libmaxflow-dev) for the graph-cut label optimisation; it ships
+# only a pkg-config file.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(MAXFLOW REQUIRED IMPORTED_TARGET maxflow)
 if(PARTGRASP_WITH_EGL)
   find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
 endif()

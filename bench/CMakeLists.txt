@@ -1,2 +1,6 @@
 add_executable(bench_projection bench_projection.cpp)
 target_link_libraries(bench_projection PRIVATE partgrasp::engine benchmark::benchmark partgrasp_flags)
+
+add_executable(bench_bish bench_bish.cpp)
+target_link_libraries(bench_bish PRIVATE partgrasp::pipeline benchmark::benchmark partgrasp_flags)
+target_compile_definitions(bench_bish PRIVATE PARTGRASP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

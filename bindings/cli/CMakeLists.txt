@@ -1,2 +1,3 @@
-add_executable(partgrasp main.cpp)
-target_link_libraries(partgrasp PRIVATE partgrasp::pipeline partgrasp::engine CLI11::CLI11 partgrasp_flags)
+add_executable(partgrasp main.cpp recognition_commands.cpp)
+target_link_libraries(partgrasp PRIVATE partgrasp::pipeline partgrasp::engine CLI11::CLI11
+  nlohmann_json::nlohmann_json partgrasp_flags)

@@ -21,6 +21,7 @@
 #include "partgrasp/engine/threads.hpp"
 #include "partgrasp/engine/view_set.hpp"
 #include "partgrasp/pipeline/version.hpp"
+#include "recognition_commands.hpp"
 
 namespace fs = std::filesystem;
 using namespace partgrasp;
@@ -190,6 +191,8 @@ int main(int argc, char** argv) {
                    "Cloud colours encode part labels (one colour per part)");
 
   app.add_subcommand("backends", "List the projection backends and whether each runs here");
+  cli::RecognitionCommands recognition;
+  recognition.add_to(app);
 
   try {
     app.parse(argc, argv);
@@ -201,6 +204,7 @@ int main(int argc, char** argv) {
     set_thread_count(threads);
     if (render->parsed()) return run_render(ra);
     if (app.got_subcommand("backends")) return run_backends();
+    if (const int rc = recognition.run(); rc >= 0) return rc;
   } catch (const Unavailable& e) {
     std::cerr << "partgrasp: unavailable: " << e.what() << "\n";
     return kUnavailable;

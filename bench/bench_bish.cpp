@@ -1,0 +1,198 @@
+// BiSH-PA kernels and recognition stages (issue: row distance in ns, one BiSH image pair in µs,
+// nearest-image search throughput in pairs/s, segmentation stages in ms).
+//
+// The images are real renders: the PSB models of ../shared/data/psb when present (Cup, Chair,
+// Airplane, FourLeg, Hand), else the built-in shapes; the source is printed as a context line.
+//
+//   build/bench/bench_bish
+//   build/bench/bench_bish --benchmark_format=json > bish.json
+#include <algorithm>
+#include <filesystem>
+#include <random>
+
+#include <benchmark/benchmark.h>
+
+#include "partgrasp/engine/builtin_shapes.hpp"
+#include "partgrasp/engine/load_input.hpp"
+#include "partgrasp/engine/mesh_to_surfels.hpp"
+#include "partgrasp/engine/psb.hpp"
+#include "partgrasp/engine/threads.hpp"
+#include "partgrasp/kernels/image_search.hpp"
+#include "partgrasp/kernels/row_distance.hpp"
+#include "partgrasp/pipeline/recognition/categorizer.hpp"
+#include "partgrasp/pipeline/recognition/part_dataset.hpp"
+#include "partgrasp/pipeline/recognition/segmenter.hpp"
+#include "partgrasp/pipeline/recognition/test_views.hpp"
+
+namespace {
+
+using namespace partgrasp;
+namespace fs = std::filesystem;
+
+fs::path psb_dir() {
+  if (const char* env = std::getenv("PARTGRASP_SHARED_DIR")) return fs::path(env) / "data/psb";
+  return fs::path(PARTGRASP_SOURCE_DIR) / "../shared/data/psb";
+}
+
+// Labelled training clouds: 5 PSB categories x 4 models, or the built-in shapes in variants.
+const std::vector<LabelledCloud>& clouds() {
+  static const std::vector<LabelledCloud> c = [] {
+    const BishPaParams p = bish_pa_params("P1");
+    if (fs::exists(psb_dir() / "folds.tsv"))
+      return load_psb_clouds(psb_dir(), {"Airplane", "Chair", "Cup", "FourLeg", "Hand"},
+                             {61, 62, 63,  64,  65,  101, 102, 103, 104, 105, 21,  22, 23,
+                              24, 25, 381, 382, 383, 384, 385, 181, 182, 183, 184, 185},
+                             p);
+    std::vector<LabelledCloud> out;
+    for (const char* shape : {"mug", "torus", "box", "sphere"})
+      for (int v = 0; v < 5; ++v) {
+        TriMesh mesh = make_builtin_shape(shape);
+        for (auto& q : mesh.vertices) q.x() *= 1.f + 0.07f * float(v);
+        LabelledCloud l;
+        l.category = shape;
+        l.name = std::to_string(v);
+        l.cloud = vertex_surfels(mesh, auto_vertex_radius(mesh));
+        for (const auto& e : mesh.label_set.entries) l.label_names.push_back(e.name);
+        out.push_back(std::move(l));
+      }
+    return out;
+  }();
+  return c;
+}
+
+const char* source() {
+  return fs::exists(psb_dir() / "folds.tsv") ? "psb" : "builtin";
+}
+
+// Every category's first model is the query; the rest form the dataset.
+struct Fixture {
+  PartDataset dataset;
+  std::vector<SurfelCloud> queries;
+  std::vector<std::string> query_categories;
+  std::vector<TestViews> views;
+};
+
+const Fixture& fixture() {
+  static const Fixture f = [] {
+    Fixture out;
+    std::vector<LabelledCloud> train;
+    std::string last;
+    for (const LabelledCloud& c : clouds()) {
+      if (c.category != last) {
+        SurfelCloud q = c.cloud;
+        q.labels.clear();
+        q.label_set = {};
+        out.queries.push_back(std::move(q));
+        out.query_categories.push_back(c.category);
+        last = c.category;
+      } else {
+        train.push_back(c);
+      }
+    }
+    out.dataset = build_part_dataset(std::move(train), bish_pa_params("P1"));
+    for (const SurfelCloud& q : out.queries)
+      out.views.push_back(make_test_views(q, out.dataset.params));
+    return out;
+  }();
+  return f;
+}
+
+void BM_RowDistance(benchmark::State& state) {
+  // Pairs of real lines: the representative lines of the dataset's slabs.
+  const Fixture& f = fixture();
+  std::vector<std::pair<std::span<const Run>, std::span<const Run>>> lines;
+  for (const DatasetImage& im : f.dataset.images)
+    for (int k = 0; k < im.slabs.rows.count(); ++k)
+      lines.push_back({im.slabs.rows.line(k), im.slabs.rows.holes(k)});
+  std::mt19937 rng(1);
+  std::vector<std::pair<int, int>> pairs(4096);
+  for (auto& p : pairs) p = {int(rng() % lines.size()), int(rng() % lines.size())};
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const auto& [a, b] = pairs[i++ & 4095];
+    benchmark::DoNotOptimize(
+        bish_row_distance(lines[a].first, lines[a].second, lines[b].first, lines[b].second, 256));
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.SetLabel(source());
+}
+BENCHMARK(BM_RowDistance);
+
+void BM_BishPair(benchmark::State& state) {
+  // One test image (K_T = 10) against one dataset image (K_S = 5), both directions.
+  const Fixture& f = fixture();
+  const BishOptions o = f.dataset.params.bish_options();
+  std::size_t i = 0;
+  const std::size_t n = f.dataset.images.size();
+  for (auto _ : state) {
+    const SlabImage& t = f.views[i % f.views.size()].slabs[i % 40];
+    benchmark::DoNotOptimize(bish(t, f.dataset.images[(i * 7919) % n].slabs, o));
+    ++i;
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.SetLabel(source());
+}
+BENCHMARK(BM_BishPair)->Unit(benchmark::kMicrosecond);
+
+void BM_NearestImage(benchmark::State& state) {
+  // One query view against the whole dataset bank; items = bank pairs per second.
+  const Fixture& f = fixture();
+  std::vector<const SlabImage*> bank;
+  for (const DatasetImage& im : f.dataset.images) bank.push_back(&im.slabs);
+  SearchOptions o;
+  o.bish = f.dataset.params.bish_options();
+  o.prune = state.range(0) != 0;
+  o.parallel = state.range(1) != 0;
+  std::size_t i = 0;
+  SearchStats stats;
+  for (auto _ : state) {
+    const SlabImage& q = f.views[i % f.views.size()].slabs[(i / f.views.size()) % 40];
+    benchmark::DoNotOptimize(nearest_image(q, bank, o, &stats));
+    ++i;
+  }
+  state.SetItemsProcessed(state.iterations() * std::int64_t(bank.size()));
+  state.counters["evaluated_fraction"] =
+      double(stats.evaluated) / double(std::max<std::int64_t>(1, stats.candidates));
+  state.SetLabel(std::string(source()) + (o.prune ? " pruned" : " exhaustive") +
+                 (o.parallel ? " parallel" : " sequential"));
+}
+BENCHMARK(BM_NearestImage)->ArgsProduct({{0, 1}, {0, 1}})->Unit(benchmark::kMillisecond);
+
+void BM_MakeSlabImage(benchmark::State& state) {
+  const Fixture& f = fixture();
+  const TestViews& v = f.views[0];
+  int k = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(make_slab_image(v.images.mask_view(k % 40), 10, true));
+    ++k;
+  }
+  state.SetLabel(source());
+}
+BENCHMARK(BM_MakeSlabImage)->Unit(benchmark::kMicrosecond);
+
+// The stages of one query: project + slabs, categorise, segment (match, transfer, refine).
+void BM_Stage(benchmark::State& state) {
+  const Fixture& f = fixture();
+  const int stage = int(state.range(0));
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const std::size_t q = i++ % f.queries.size();
+    if (stage == 0) {
+      benchmark::DoNotOptimize(make_test_views(f.queries[q], f.dataset.params));
+    } else if (stage == 1) {
+      benchmark::DoNotOptimize(categorize(f.dataset, f.views[q]));
+    } else {
+      SegmentOptions o;
+      o.refine = stage == 2 ? Refinement::graphcut : Refinement::icm;
+      benchmark::DoNotOptimize(segment(f.dataset, f.dataset.find_category(f.query_categories[q]),
+                                       f.queries[q], f.views[q], o));
+    }
+  }
+  static const char* names[] = {"project+slabs", "categorize", "segment graphcut", "segment icm"};
+  state.SetLabel(std::string(source()) + " " + names[stage]);
+}
+BENCHMARK(BM_Stage)->DenseRange(0, 3)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();

@@ -1,0 +1,495 @@
+#include "recognition_commands.hpp"
+
+#include <chrono>
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+
+#include <unistd.h>
+#include <nlohmann/json.hpp>
+
+#include "partgrasp/engine/atomic_file.hpp"
+#include "partgrasp/engine/cloud_io.hpp"
+#include "partgrasp/engine/error.hpp"
+#include "partgrasp/engine/image_io.hpp"
+#include "partgrasp/engine/load_input.hpp"
+#include "partgrasp/engine/threads.hpp"
+#include "partgrasp/pipeline/eval/psb_eval.hpp"
+#include "partgrasp/pipeline/recognition/categorizer.hpp"
+#include "partgrasp/pipeline/recognition/part_dataset.hpp"
+#include "partgrasp/pipeline/recognition/segmenter.hpp"
+#include "partgrasp/pipeline/version.hpp"
+
+namespace fs = std::filesystem;
+
+namespace partgrasp::cli {
+
+namespace {
+
+// Options shared by categorize, segment and eval: every compat/clean switch of spec §9 that is
+// chosen at query time.
+struct QueryArgs {
+  std::string bish_s = "oneway";
+  std::string refine = "graphcut";
+  std::string weights = "ref-clean";
+  std::string transfer = "clean";
+  std::string backend = "cpu";
+  bool no_prune = false;
+  bool all_images = false;
+
+  void add_to(CLI::App* c) {
+    c->add_option("--bish-s", bish_s,
+                  "Category set distance: oneway (the reference) or symmetric (eq. 3)")
+        ->capture_default_str();
+    c->add_option("--refine", refine, "Label optimisation: graphcut, icm (the reference) or none")
+        ->capture_default_str();
+    c->add_option("--weights", weights, "Vote weights: ref-clean, ref (quirk Q14) or uniform")
+        ->capture_default_str();
+    c->add_option("--transfer", transfer, "Label transfer: clean or compat (quirk Q13)")
+        ->capture_default_str();
+    c->add_option("--backend", backend, "Projection backend: cpu, embree or egl")
+        ->capture_default_str();
+    c->add_flag("--no-prune", no_prune, "Exhaustive search (no lower-bound pruning; same results)");
+    c->add_flag("--all-images", all_images, "Categorise against every image, not only prototypes");
+  }
+  CategorizeOptions categorize() const {
+    CategorizeOptions o;
+    if (bish_s == "oneway")
+      o.distance = SetDistance::oneway;
+    else if (bish_s == "symmetric")
+      o.distance = SetDistance::symmetric;
+    else
+      throw InvalidInput("--bish-s '" + bish_s + "': expected oneway or symmetric");
+    o.prune = !no_prune;
+    o.all_images = all_images;
+    return o;
+  }
+  SegmentOptions segment() const {
+    SegmentOptions o;
+    if (refine == "graphcut")
+      o.refine = Refinement::graphcut;
+    else if (refine == "icm")
+      o.refine = Refinement::icm;
+    else if (refine == "none")
+      o.refine = Refinement::none;
+    else
+      throw InvalidInput("--refine '" + refine + "': expected graphcut, icm or none");
+    if (weights == "ref-clean")
+      o.weights = WeightMode::ref_clean;
+    else if (weights == "ref")
+      o.weights = WeightMode::ref;
+    else if (weights == "uniform")
+      o.weights = WeightMode::uniform;
+    else
+      throw InvalidInput("--weights '" + weights + "': expected ref-clean, ref or uniform");
+    if (transfer == "clean")
+      o.transfer.compat = false;
+    else if (transfer == "compat")
+      o.transfer.compat = true;
+    else
+      throw InvalidInput("--transfer '" + transfer + "': expected clean or compat");
+    o.prune = !no_prune;
+    return o;
+  }
+};
+
+// Dataset-side parameters that may override a named set.
+struct ParamArgs {
+  std::string set = "P1";
+  std::string centre;
+  std::string slabs;
+  float radius = -1.f;
+  bool prototypes_compat = false;
+  bool keep_border = false;
+  bool dp_clean = false;
+
+  void add_to(CLI::App* c) {
+    c->add_option("--params", set, "Parameter set of Table II: P1..P5")->capture_default_str();
+    c->add_option("--centre", centre, "Override: paper (centroid) or ref (box centre), quirk Q1");
+    c->add_option("--slabs", slabs, "Override: persistence, persistence-clean or topology (Q7)");
+    c->add_option("--radius", radius, "Override: mesh vertex surfel radius (0 = automatic)");
+    c->add_flag("--prototypes-compat", prototypes_compat, "The reference's random k-medoids (Q12)");
+    c->add_flag("--keep-border", keep_border, "Count border pixels (clean Q5)");
+    c->add_flag("--dp-clean", dp_clean,
+                "Swap DP roles when the test image has fewer slabs (clean Q9)");
+  }
+  BishPaParams params() const {
+    BishPaParams p = bish_pa_params(set);
+    const BishPaParams named = p;
+    if (!centre.empty()) p.centre = centre_mode_from_string(centre);
+    if (!slabs.empty()) p.slab_method = slab_method_from_string(slabs);
+    if (radius >= 0) p.surfel_radius = radius;
+    p.prototypes_compat = prototypes_compat;
+    p.drop_border = !keep_border;
+    p.dp_compat = !dp_clean;
+    if (p.centre != named.centre || p.slab_method != named.slab_method ||
+        p.surfel_radius != named.surfel_radius || p.prototypes_compat != named.prototypes_compat ||
+        p.drop_border != named.drop_border || p.dp_compat != named.dp_compat)
+      p.name = set + "+custom";
+    validate(p);
+    return p;
+  }
+};
+
+std::vector<std::string> split_list(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ','))
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+std::vector<int> split_ints(const std::string& s, const std::string& option) {
+  std::vector<int> out;
+  for (const std::string& t : split_list(s)) {
+    try {
+      std::size_t used = 0;
+      out.push_back(std::stoi(t, &used));
+      if (used != t.size()) throw std::invalid_argument(t);
+    } catch (const std::exception&) {
+      throw InvalidInput(option + ": '" + t + "' is not an integer");
+    }
+  }
+  return out;
+}
+
+bool is_psb_folder(const fs::path& dir) {
+  return fs::exists(dir / "categories.tsv") && fs::exists(dir / "folds.tsv");
+}
+
+void write_json(const std::string& path, const nlohmann::json& j) {
+  write_atomically(path, [&](std::ostream& o) { o << j.dump(2) << "\n"; });
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+struct RecognitionCommands::State {
+  CLI::App* dataset = nullptr;
+  CLI::App* dataset_build = nullptr;
+  CLI::App* dataset_info = nullptr;
+  CLI::App* categorize = nullptr;
+  CLI::App* segment = nullptr;
+  CLI::App* eval = nullptr;
+  CLI::App* eval_psb = nullptr;
+
+  ParamArgs build_params;
+  std::string from, out, categories, models;
+  std::string info_path;
+  bool info_json = false;
+
+  std::string ds_path, input, json_out, category, out_dir;
+  QueryArgs query;
+
+  ParamArgs eval_params;
+  QueryArgs eval_query;
+  std::string eval_data, eval_json, eval_markdown, eval_categories, eval_folds;
+  int repeats = 1, models_per_category = 0;
+};
+
+namespace {
+
+using Commands = RecognitionCommands::State;
+
+int run_dataset_build(Commands& c) {
+  const BishPaParams params = c.build_params.params();
+  const fs::path from(c.from);
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<LabelledCloud> clouds;
+  std::string layout;
+  if (is_psb_folder(from)) {
+    layout = "psb";
+    clouds =
+        load_psb_clouds(from, split_list(c.categories), split_ints(c.models, "--models"), params);
+  } else {
+    layout = "labelled-folder";
+    if (!c.models.empty()) throw InvalidInput("--models applies to a PSB folder only");
+    clouds = load_labelled_folder_clouds(from, split_list(c.categories));
+  }
+  const double load_s = seconds_since(t0);
+  DatasetBuildReport report;
+  const PartDataset ds = build_part_dataset(std::move(clouds), params, &report);
+  save_part_dataset(ds, c.out);
+  std::cout << "built " << c.out << " (" << layout << " layout): " << ds.categories.size()
+            << " categories, " << ds.clouds.size() << " clouds, " << ds.images.size()
+            << " images; load " << load_s << " s, render+cut " << report.render_s
+            << " s, prototypes " << report.prototypes_s << " s\n";
+  return 0;
+}
+
+int run_dataset_info(Commands& c) {
+  const PartDataset ds = load_part_dataset(c.info_path);
+  nlohmann::json j;
+  j["partgrasp_version"] = std::string(version());
+  j["file"] = c.info_path;
+  j["format_version"] = PartDataset::kFormatVersion;
+  const BishPaParams& p = ds.params;
+  j["params"] = {{"set", p.name},
+                 {"image_size", p.image_size},
+                 {"dataset_slabs", p.dataset_slabs},
+                 {"test_slabs", p.test_slabs},
+                 {"views", p.views},
+                 {"centre", to_string(p.centre)},
+                 {"surfel_radius", p.surfel_radius},
+                 {"slab_method", to_string(p.slab_method)},
+                 {"drop_border", p.drop_border},
+                 {"dp_compat", p.dp_compat},
+                 {"prototypes", p.prototypes},
+                 {"prototypes_compat", p.prototypes_compat}};
+  j["images"] = ds.images.size();
+  j["categories"] = nlohmann::json::array();
+  for (const DatasetCategory& cat : ds.categories) {
+    std::vector<std::string> protos;
+    for (int pc : cat.prototypes) protos.push_back(ds.clouds[pc].name);
+    j["categories"].push_back({{"name", cat.name},
+                               {"clouds", cat.clouds.size()},
+                               {"labels", cat.labels},
+                               {"prototypes", protos}});
+  }
+  if (c.info_json) {
+    std::cout << j.dump(2) << "\n";
+    return 0;
+  }
+  std::cout << c.info_path << ": part dataset format " << PartDataset::kFormatVersion << ", params "
+            << p.name << " (" << p.image_size << " px, slabs " << p.dataset_slabs << "/"
+            << p.test_slabs << ", views " << p.views << ", centre " << to_string(p.centre)
+            << ", slabs " << to_string(p.slab_method) << ")\n"
+            << ds.categories.size() << " categories, " << ds.clouds.size() << " clouds, "
+            << ds.images.size() << " images\n";
+  for (const DatasetCategory& cat : ds.categories) {
+    std::cout << "  " << cat.name << ": " << cat.clouds.size() << " clouds, labels";
+    for (const auto& l : cat.labels) std::cout << " " << l;
+    std::cout << "; prototypes";
+    for (int pc : cat.prototypes) std::cout << " " << ds.clouds[pc].name;
+    std::cout << "\n";
+  }
+  return 0;
+}
+
+LoadedInput load_query(const std::string& input, const PartDataset& ds) {
+  LoadOptions lo;
+  lo.surfel_radius = ds.params.surfel_radius;
+  LoadedInput in = load_surfels(input, lo);
+  in.cloud.labels.clear();  // a query's own labels (if any) play no part
+  in.cloud.label_set = {};
+  return in;
+}
+
+nlohmann::json scores_json(const PartDataset& ds, const Categorization& cat) {
+  nlohmann::json s = nlohmann::json::object();
+  for (std::size_t i = 0; i < ds.categories.size(); ++i) s[ds.categories[i].name] = cat.scores[i];
+  return s;
+}
+
+int run_categorize(Commands& c) {
+  const auto t_load = std::chrono::steady_clock::now();
+  const PartDataset ds = load_part_dataset(c.ds_path);
+  const LoadedInput in = load_query(c.input, ds);
+  const double load_s = seconds_since(t_load);
+  const TestViews views = make_test_views(in.cloud, ds.params, c.query.backend);
+  const Categorization cat = categorize(ds, views, c.query.categorize());
+  const std::string& name = ds.categories[cat.category].name;
+  std::cout << name << "\n";
+  if (!c.json_out.empty())
+    write_json(c.json_out, {{"partgrasp_version", std::string(version())},
+                            {"command", "categorize"},
+                            {"input", c.input},
+                            {"dataset", c.ds_path},
+                            {"points", in.cloud.size()},
+                            {"category", name},
+                            {"scores", scores_json(ds, cat)},
+                            {"bish_s", c.query.bish_s},
+                            {"pairs_evaluated", cat.pairs_evaluated},
+                            {"pairs_considered", cat.pairs_considered},
+                            {"times_s",
+                             {{"load", load_s},
+                              {"project", views.project_s},
+                              {"slabs", views.slabs_s},
+                              {"categorize", cat.seconds}}}});
+  return 0;
+}
+
+int run_segment(Commands& c) {
+  const auto t_load = std::chrono::steady_clock::now();
+  const PartDataset ds = load_part_dataset(c.ds_path);
+  const LoadedInput in = load_query(c.input, ds);
+  const double load_s = seconds_since(t_load);
+  const TestViews views = make_test_views(in.cloud, ds.params, c.query.backend);
+  nlohmann::json report = {{"partgrasp_version", std::string(version())},
+                           {"command", "segment"},
+                           {"input", c.input},
+                           {"dataset", c.ds_path},
+                           {"points", in.cloud.size()}};
+  int category = -1;
+  double categorize_s = 0;
+  if (!c.category.empty()) {
+    category = ds.find_category(c.category);
+    if (category < 0) {
+      std::string known;
+      for (const auto& k : ds.categories) known += (known.empty() ? "" : ", ") + k.name;
+      throw InvalidInput("--category '" + c.category + "': the dataset has " + known);
+    }
+  } else {
+    const Categorization cat = categorize(ds, views, c.query.categorize());
+    category = cat.category;
+    categorize_s = cat.seconds;
+    report["scores"] = scores_json(ds, cat);
+  }
+  const DatasetCategory& cat = ds.categories[category];
+  const Segmentation seg = segment(ds, category, in.cloud, views, c.query.segment());
+  report["category"] = cat.name;
+  report["labels"] = cat.labels;
+  std::vector<std::string> point_labels(seg.labels.size());
+  for (std::size_t j = 0; j < seg.labels.size(); ++j) point_labels[j] = cat.labels[seg.labels[j]];
+  report["point_labels"] = point_labels;
+  report["voted_points"] = seg.voted_points;
+  report["options"] = {{"bish_s", c.query.bish_s},
+                       {"refine", c.query.refine},
+                       {"weights", c.query.weights},
+                       {"transfer", c.query.transfer}};
+  report["times_s"] = {{"load", load_s},         {"project", views.project_s},
+                       {"slabs", views.slabs_s}, {"categorize", categorize_s},
+                       {"match", seg.match_s},   {"transfer", seg.transfer_s},
+                       {"refine", seg.refine_s}};
+
+  if (!c.out_dir.empty()) {
+    fs::create_directories(c.out_dir);
+    SurfelCloud labelled = in.cloud;
+    labelled.labels.assign(seg.labels.begin(), seg.labels.end());
+    for (const std::string& l : cat.labels) labelled.label_set.add(l);
+    write_cloud(labelled, fs::path(c.out_dir) / "segmented.ply");
+    write_cloud(labelled, fs::path(c.out_dir) / "segmented.pcd");
+    // Previews: every view coloured by the labels of its visible points.
+    ImageBatch batch = views.images;
+    batch.label.assign(batch.index.size(), ImageBatch::kNoLabel);
+    for (std::size_t p = 0; p < batch.index.size(); ++p)
+      if (batch.index[p] >= 0) batch.label[p] = std::int16_t(seg.labels[batch.index[p]]);
+    std::vector<RgbImage> images;
+    for (int v = 0; v < batch.views; ++v)
+      images.push_back(color_view(batch, v, ViewColoring::label, labelled.label_set));
+    write_png(fs::path(c.out_dir) / "segmented_views.png", contact_sheet(images, 8));
+    write_json((fs::path(c.out_dir) / "segment.json").string(), report);
+    std::cout << "wrote segmented.ply, segmented.pcd, segmented_views.png and segment.json to "
+              << c.out_dir << "\n";
+  }
+  if (!c.json_out.empty()) write_json(c.json_out, report);
+  std::cout << cat.name << ":";
+  std::vector<std::int64_t> counts(cat.labels.size(), 0);
+  for (int l : seg.labels) ++counts[l];
+  for (std::size_t l = 0; l < counts.size(); ++l)
+    std::cout << " " << cat.labels[l] << " " << counts[l];
+  std::cout << " points\n";
+  return 0;
+}
+
+int run_eval_psb(Commands& c) {
+  PsbEvalOptions o;
+  o.data = c.eval_data;
+  o.params = c.eval_params.params();
+  const std::vector<std::string> cats = split_list(c.eval_categories);
+  if (cats.size() == 1 && cats[0] == "all")
+    o.all_categories = true;
+  else
+    o.categories = cats;
+  o.folds = split_ints(c.eval_folds, "--folds");
+  o.repeats = c.repeats;
+  o.models_per_category = c.models_per_category;
+  o.categorize = c.eval_query.categorize();
+  o.segment = c.eval_query.segment();
+  o.backend = c.eval_query.backend;
+  const bool tty = isatty(STDERR_FILENO);
+  if (tty)
+    o.progress = [](int done, int total) {
+      std::cerr << "\rtest clouds " << done << " / " << total << std::flush;
+      if (done == total) std::cerr << "\n";
+    };
+  const PsbEvalResult r = evaluate_psb(o);
+  if (!c.eval_json.empty())
+    write_atomically(c.eval_json, [&](std::ostream& out) { out << psb_eval_json(o, r) << "\n"; });
+  const std::string md = psb_eval_markdown(o, r);
+  if (!c.eval_markdown.empty())
+    write_atomically(c.eval_markdown, [&](std::ostream& out) { out << md; });
+  std::cout << md;
+  return 0;
+}
+
+}  // namespace
+
+RecognitionCommands::RecognitionCommands() : state_(std::make_unique<State>()) {}
+RecognitionCommands::~RecognitionCommands() = default;
+
+void RecognitionCommands::add_to(CLI::App& app) {
+  Commands& c = *state_;
+  c.dataset = app.add_subcommand("dataset", "Build or inspect a BiSH-PA part dataset");
+  c.dataset->require_subcommand(1);
+  c.dataset_build = c.dataset->add_subcommand(
+      "build", "Render, cut and prototype labelled clouds into one dataset file");
+  c.dataset_build
+      ->add_option("--from", c.from,
+                   "A PSB folder (categories.tsv, folds.tsv) or a folder of <category>/<name>.pcd "
+                   "with RGB part labels (detected)")
+      ->required();
+  c.dataset_build->add_option("--out", c.out, "The dataset file to write")->required();
+  c.dataset_build->add_option("--categories", c.categories, "Only these categories (a,b,...)");
+  c.dataset_build->add_option("--models", c.models, "PSB only: only these model ids (1,2,...)");
+  c.build_params.add_to(c.dataset_build);
+
+  c.dataset_info = c.dataset->add_subcommand("info", "Describe a dataset file");
+  c.dataset_info->add_option("dataset", c.info_path, "The dataset file")->required();
+  c.dataset_info->add_flag("--json", c.info_json, "Print JSON");
+
+  c.categorize = app.add_subcommand("categorize", "Decide which category a cloud or mesh is");
+  c.categorize->add_option("--dataset", c.ds_path, "The part dataset file")->required();
+  c.categorize
+      ->add_option("input", c.input, "Mesh (.off .obj .ply) or cloud (.pcd .ply), optionally .gz")
+      ->required();
+  c.categorize->add_option("--json", c.json_out, "Write the result as JSON");
+  c.query.add_to(c.categorize);
+
+  c.segment = app.add_subcommand("segment", "Label every point of a cloud or mesh with its part");
+  c.segment->add_option("--dataset", c.ds_path, "The part dataset file")->required();
+  c.segment
+      ->add_option("input", c.input, "Mesh (.off .obj .ply) or cloud (.pcd .ply), optionally .gz")
+      ->required();
+  c.segment->add_option("--category", c.category, "The category (default: categorise first)");
+  c.segment->add_option("--out", c.out_dir,
+                        "Write the labelled cloud (PLY, PCD), previews and JSON here");
+  c.segment->add_option("--json", c.json_out, "Write the result as JSON");
+  // categorize and segment share the query storage: only one runs per invocation.
+  c.query.add_to(c.segment);
+
+  c.eval = app.add_subcommand("eval", "Evaluation protocols");
+  c.eval->require_subcommand(1);
+  c.eval_psb =
+      c.eval->add_subcommand("psb", "4-fold cross-validation on the labelled PSB (Table II)");
+  c.eval_psb->add_option("--data", c.eval_data, "The PSB folder")->required();
+  c.eval_psb->add_option("--json", c.eval_json, "Write the full result as JSON");
+  c.eval_psb->add_option("--markdown", c.eval_markdown,
+                         "Write the Markdown table to this file too");
+  c.eval_psb->add_option("--categories", c.eval_categories,
+                         "a,b,... or 'all' (19); default: the 16 semantic categories");
+  c.eval_psb->add_option("--folds", c.eval_folds, "Test folds to run, e.g. 0,1 (default all 4)");
+  c.eval_psb->add_option("--repeats", c.repeats, "Repeats (r > 0 re-draws stratified folds)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  c.eval_psb->add_option("--models-per-category", c.models_per_category,
+                         "Use only the first N models of each category (smoke runs)");
+  c.eval_params.add_to(c.eval_psb);
+  c.eval_query.add_to(c.eval_psb);
+}
+
+int RecognitionCommands::run() {
+  Commands& c = *state_;
+  if (c.dataset_build->parsed()) return run_dataset_build(c);
+  if (c.dataset_info->parsed()) return run_dataset_info(c);
+  if (c.categorize->parsed()) return run_categorize(c);
+  if (c.segment->parsed()) return run_segment(c);
+  if (c.eval_psb->parsed()) return run_eval_psb(c);
+  return -1;
+}
+
+}  // namespace partgrasp::cli

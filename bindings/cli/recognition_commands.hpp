@@ -1,0 +1,26 @@
+// The BiSH-PA commands of the CLI: dataset build / info, categorize, segment, eval psb.
+#pragma once
+
+#include <memory>
+
+#include <CLI/CLI.hpp>
+
+namespace partgrasp::cli {
+
+// Owns the commands' argument storage; main() keeps one alive while parsing and running.
+class RecognitionCommands {
+ public:
+  RecognitionCommands();
+  ~RecognitionCommands();
+  // Adds the subcommands to `app`.
+  void add_to(CLI::App& app);
+  // Runs whichever of them was parsed and returns its exit code; -1 when none was.
+  int run();
+
+  struct State;  // defined in the .cpp
+
+ private:
+  std::unique_ptr<State> state_;
+};
+
+}  // namespace partgrasp::cli

@@ -1,0 +1,35 @@
+// Nearest-image search over a bank of dataset images (spec §8.2): the argmin of BiSH(query, ·),
+// ties to the lowest bank index, exactly what exhaustive search returns. The lower bound of
+// bish_lower_bound() only skips candidates whose value cannot beat the best found.
+#pragma once
+
+#include <climits>
+#include <cstdint>
+#include <span>
+
+#include "partgrasp/kernels/bish.hpp"
+
+namespace partgrasp {
+
+struct NearestImage {
+  int index = -1;       // into the bank; -1 for an empty bank
+  int value = INT_MAX;  // BiSH(query, bank[index])
+};
+
+struct SearchStats {
+  std::int64_t candidates = 0;  // bank entries considered
+  std::int64_t evaluated = 0;   // full BiSH values computed (the rest were pruned)
+};
+
+struct SearchOptions {
+  BishOptions bish;
+  bool prune = true;     // false: exhaustive (for tests and benchmarks)
+  bool parallel = true;  // split the bank over the oneTBB pool; the result does not change
+};
+
+// The bank holds pointers so that a subset (one category, one cloud) needs no copy. Null
+// entries are not allowed. `stats`, when given, is added to.
+NearestImage nearest_image(const SlabImage& query, std::span<const SlabImage* const> bank,
+                           const SearchOptions& options = {}, SearchStats* stats = nullptr);
+
+}  // namespace partgrasp

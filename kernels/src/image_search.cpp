@@ -1,0 +1,120 @@
+#include "partgrasp/kernels/image_search.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <climits>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+namespace partgrasp {
+
+namespace {
+
+// (value, index) as one integer whose order is the search order: the smaller value, then the
+// lower index (spec §8.2: ties go to the first candidate). Values are ≥ 0.
+using Key = std::uint64_t;
+constexpr Key kNoKey = ~Key{0};
+
+inline Key make_key(int value, std::size_t index) {
+  return (Key(std::uint32_t(value)) << 32) | Key(index);
+}
+inline int key_value(Key key) {
+  return int(key >> 32);
+}
+inline int key_index(Key key) {
+  return int(key & 0xffffffffu);
+}
+
+// best = min(best, key), shared between threads.
+inline void lower_to(std::atomic<Key>& best, Key key) {
+  Key current = best.load(std::memory_order_relaxed);
+  while (key < current && !best.compare_exchange_weak(current, key, std::memory_order_relaxed)) {
+  }
+}
+
+// Runs body(begin, end) over [0, count), split over the oneTBB pool or in one piece.
+template <typename Body>
+void for_ranges(std::size_t count, bool parallel, const Body& body) {
+  if (!parallel || count < 2) {
+    body(std::size_t{0}, count);
+    return;
+  }
+  tbb::parallel_for(
+      tbb::blocked_range<std::size_t>(0, count),
+      [&body](const tbb::blocked_range<std::size_t>& r) { body(r.begin(), r.end()); });
+}
+
+// How many of the smallest-bound candidates are evaluated first, so that the shared best is
+// near the answer before the pruned scan starts.
+constexpr std::size_t kSeedCandidates = 8;
+
+}  // namespace
+
+NearestImage nearest_image(const SlabImage& query, std::span<const SlabImage* const> bank,
+                           const SearchOptions& options, SearchStats* stats) {
+  const std::size_t count = bank.size();
+  if (count > std::size_t(INT_MAX))  // the index is an int
+    throw std::invalid_argument("nearest_image: " + std::to_string(count) +
+                                " bank entries, at most INT_MAX");
+  for (std::size_t i = 0; i < count; ++i)
+    if (bank[i] == nullptr)
+      throw std::invalid_argument("nearest_image: bank entry " + std::to_string(i) + " is null");
+  if (stats != nullptr) stats->candidates += std::int64_t(count);
+  if (count == 0) return {};
+
+  const BishOptions& bish_options = options.bish;
+  std::atomic<Key> best{kNoKey};
+  std::atomic<std::int64_t> evaluated{0};
+
+  if (!options.prune) {
+    for_ranges(count, options.parallel, [&](std::size_t begin, std::size_t end) {
+      Key local = kNoKey;
+      for (std::size_t i = begin; i < end; ++i)
+        local = std::min(local, make_key(bish(query, *bank[i], bish_options), i));
+      lower_to(best, local);
+      evaluated.fetch_add(std::int64_t(end - begin), std::memory_order_relaxed);
+    });
+  } else {
+    // spec §8.2 "Pruned nearest-image search". Every candidate's key (LB, i) is ≤ its true key
+    // (BiSH, i), so a candidate whose bound key exceeds the best true key found can neither beat
+    // it nor win a tie against it (a tie with a lower index has a smaller key). The answer is the
+    // least true key, whatever the order of evaluation: it is the exhaustive argmin.
+    std::vector<Key> bounds(count);
+    for_ranges(count, options.parallel, [&](std::size_t begin, std::size_t end) {
+      for (std::size_t i = begin; i < end; ++i)
+        bounds[i] = make_key(bish_lower_bound(query, *bank[i], bish_options), i);
+    });
+    // The few least bounds first: they usually hold the answer, and then the scan below
+    // evaluates little more than the candidates whose bound lies below it.
+    const std::size_t seeds = std::min(kSeedCandidates, count);
+    std::nth_element(bounds.begin(), bounds.begin() + std::ptrdiff_t(seeds - 1), bounds.end());
+    Key seeded = kNoKey;
+    for (std::size_t k = 0; k < seeds; ++k) {
+      const std::size_t i = std::size_t(key_index(bounds[k]));
+      seeded = std::min(seeded, make_key(bish(query, *bank[i], bish_options), i));
+    }
+    best.store(seeded, std::memory_order_relaxed);
+    evaluated.store(std::int64_t(seeds), std::memory_order_relaxed);
+    for_ranges(count - seeds, options.parallel, [&](std::size_t begin, std::size_t end) {
+      std::int64_t local_evaluated = 0;
+      for (std::size_t k = seeds + begin; k < seeds + end; ++k) {
+        const Key bound = bounds[k];
+        if (bound > best.load(std::memory_order_relaxed)) continue;
+        const std::size_t i = std::size_t(key_index(bound));
+        lower_to(best, make_key(bish(query, *bank[i], bish_options), i));
+        ++local_evaluated;
+      }
+      evaluated.fetch_add(local_evaluated, std::memory_order_relaxed);
+    });
+  }
+
+  if (stats != nullptr) stats->evaluated += evaluated.load();
+  const Key answer = best.load();
+  return {key_index(answer), key_value(answer)};
+}
+
+}  // namespace partgrasp

@@ -1,0 +1,96 @@
+// PartDataset: the labelled views BiSH-PA compares a test cloud against (architecture.md §6,
+// spec §4-5). Built once from labelled clouds — rendered, cut into slabs, label images run-length
+// encoded, prototypes chosen — and stored in one versioned binary file that loads without
+// rendering.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "partgrasp/engine/surfel_cloud.hpp"
+#include "partgrasp/kernels/label_transfer.hpp"
+#include "partgrasp/kernels/slabs.hpp"
+#include "partgrasp/pipeline/recognition/bish_pa_params.hpp"
+
+namespace partgrasp {
+
+// One rendered view of a dataset cloud.
+struct DatasetImage {
+  std::int32_t cloud = 0;  // index into PartDataset::clouds
+  std::int32_t view = 0;   // index into the view set of the parameters
+  SlabImage slabs;         // cut with K_S slabs
+  LabelRunImage labels;    // L: part label per pixel (the category's label indices)
+};
+
+struct DatasetCloud {
+  std::string name;                               // e.g. "21" for PSB, the file stem for a folder
+  std::int32_t category = 0;                      // index into PartDataset::categories
+  std::int32_t first_image = 0, image_count = 0;  // its views: images[first, first + count)
+};
+
+struct DatasetCategory {
+  std::string name;
+  std::vector<std::string> labels;       // part names by label index
+  std::vector<std::int32_t> clouds;      // indices into PartDataset::clouds, by name
+  std::vector<std::int32_t> prototypes;  // the K_proto medoid clouds (spec §4), ascending
+};
+
+struct PartDataset {
+  static constexpr std::uint32_t kFormatVersion = 1;
+
+  BishPaParams params;
+  std::vector<DatasetCategory> categories;  // sorted by name (Q19)
+  std::vector<DatasetCloud> clouds;
+  std::vector<DatasetImage> images;
+
+  // -1 when absent.
+  int find_category(std::string_view name) const;
+  // Pointers to every image of a category (segmentation's bank) or of its prototypes
+  // (categorisation's bank), in cloud then view order.
+  std::vector<const SlabImage*> category_bank(int category) const;
+  std::vector<const SlabImage*> prototype_bank(int category) const;
+  // The image behind entry `i` of category_bank(category) / prototype_bank(category).
+  std::vector<std::int32_t> category_image_ids(int category) const;
+  std::vector<std::int32_t> prototype_image_ids(int category) const;
+};
+
+// One labelled training cloud; labels index `label_names`.
+struct LabelledCloud {
+  std::string category;
+  std::string name;
+  SurfelCloud cloud;                     // with labels
+  std::vector<std::string> label_names;  // names of cloud.labels' indices
+};
+
+struct DatasetBuildReport {
+  double render_s = 0, slabs_s = 0, prototypes_s = 0;
+  std::int64_t images = 0;
+};
+
+// Renders, cuts and prototypes. Categories are merged by name; a category's label list is the
+// union of its clouds' label names in order of first appearance (clouds sorted by name). Parallel
+// over clouds; the result does not depend on the thread count. Throws InvalidInput for an
+// unlabelled or invalid cloud (naming it) or an empty input.
+PartDataset build_part_dataset(std::vector<LabelledCloud> clouds, const BishPaParams& params,
+                               DatasetBuildReport* report = nullptr);
+
+// The clouds of a PSB copy (psb.hpp layout), as vertex surfels with the per-vertex labels.
+// `categories` empty = every category; `models` empty = every model.
+std::vector<LabelledCloud> load_psb_clouds(const std::filesystem::path& psb_dir,
+                                           const std::vector<std::string>& categories,
+                                           const std::vector<int>& models,
+                                           const BishPaParams& params);
+// The clouds of a folder in the reference layout (DIR/<category>/<name>.pcd, RGB = label).
+std::vector<LabelledCloud> load_labelled_folder_clouds(const std::filesystem::path& dir,
+                                                       const std::vector<std::string>& categories);
+
+// The file: magic "PGPARTDS", format version, the parameters as JSON, then the tables. Written
+// to a temporary name and renamed. load throws ParseError naming the file and the element for a
+// wrong magic, an unsupported version, truncation or an inconsistent table.
+void save_part_dataset(const PartDataset& dataset, const std::filesystem::path& path);
+PartDataset load_part_dataset(const std::filesystem::path& path);
+
+}  // namespace partgrasp

@@ -1,0 +1,40 @@
+// Part segmentation (spec §5-6): every test view is matched to its nearest image of the
+// category, labels are transferred through the pixel map, back-projected to the points as
+// weighted votes, and the point labels optimised.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "partgrasp/engine/surfel_cloud.hpp"
+#include "partgrasp/kernels/label_transfer.hpp"
+#include "partgrasp/pipeline/recognition/label_optimization.hpp"
+#include "partgrasp/pipeline/recognition/part_dataset.hpp"
+#include "partgrasp/pipeline/recognition/test_views.hpp"
+
+namespace partgrasp {
+
+struct SegmentOptions {
+  WeightMode weights = WeightMode::ref_clean;  // Q14
+  float sigma = 150.f;                         // the reference's σ
+  TransferOptions transfer{.compat = false};   // Q13
+  Refinement refine = Refinement::graphcut;    // Q16
+  IcmOptions icm;
+  GraphCutOptions graphcut;
+  bool prune = true;
+};
+
+struct Segmentation {
+  std::vector<int> labels;                   // per point, the category's label indices
+  std::vector<int> provisional;              // l⁰ after the 1-NN fill
+  std::vector<std::int32_t> matched_images;  // per test view: the dataset image it matched
+  std::vector<std::int32_t> matched_values;  // and its BiSH
+  std::int64_t voted_points = 0;
+  double match_s = 0, transfer_s = 0, refine_s = 0;
+};
+
+// Throws InvalidInput for a category index out of range, NoSolution when no point gets a vote.
+Segmentation segment(const PartDataset& dataset, int category, const SurfelCloud& cloud,
+                     const TestViews& test, const SegmentOptions& options = {});
+
+}  // namespace partgrasp

@@ -1,0 +1,31 @@
+// A test cloud's views for BiSH-PA: projected with the dataset's parameters and cut with K_T
+// slabs (spec §1, §2.4). Made once per cloud; categorisation and segmentation both read it.
+#pragma once
+
+#include <string_view>
+#include <vector>
+
+#include "partgrasp/engine/camera.hpp"
+#include "partgrasp/engine/image_batch.hpp"
+#include "partgrasp/engine/surfel_cloud.hpp"
+#include "partgrasp/kernels/slabs.hpp"
+#include "partgrasp/pipeline/recognition/bish_pa_params.hpp"
+
+namespace partgrasp {
+
+struct TestViews {
+  std::vector<Camera> cameras;
+  ImageBatch images;             // G, J (and Z) per view
+  std::vector<SlabImage> slabs;  // one per view, K_T slabs
+  double project_s = 0, slabs_s = 0;
+};
+
+// Projects `cloud` into the parameters' view set with `backend` ("cpu", "embree", "egl"), then
+// cuts every view. With `dataset_slabs` the views are cut with K_S instead (a dataset cloud).
+TestViews make_test_views(const SurfelCloud& cloud, const BishPaParams& params,
+                          std::string_view backend = "cpu", bool dataset_slabs = false);
+
+// The cameras of the parameters' view set around `cloud` (spec §1.3-1.4).
+std::vector<Camera> make_param_views(const SurfelCloud& cloud, const BishPaParams& params);
+
+}  // namespace partgrasp

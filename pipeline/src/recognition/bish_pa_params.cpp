@@ -1,0 +1,89 @@
+#include "partgrasp/pipeline/recognition/bish_pa_params.hpp"
+
+#include <string>
+
+#include "partgrasp/engine/camera.hpp"
+#include "partgrasp/engine/error.hpp"
+
+namespace partgrasp {
+
+std::vector<std::string> bish_pa_param_names() {
+  return {"P1", "P2", "P3", "P4", "P5"};
+}
+
+BishPaParams bish_pa_params(std::string_view name) {
+  // paper.md Table II. K_vv 24 and 60 as the grids (θy 90°, θz 45°) and (θy 45°, θz 30°):
+  // the spec's inferred reading (§1.4).
+  BishPaParams p;
+  p.name = std::string(name);
+  if (name == "P1") return p;
+  if (name == "P2") {
+    p.image_size = 512;
+    return p;
+  }
+  if (name == "P3") {
+    p.dataset_slabs = 10;
+    p.test_slabs = 20;
+    return p;
+  }
+  if (name == "P4") {
+    p.views = "grid:90,45";
+    return p;
+  }
+  if (name == "P5") {
+    p.views = "grid:45,30";
+    return p;
+  }
+  throw InvalidInput("unknown parameter set '" + std::string(name) +
+                     "' (expected P1, P2, P3, P4 or P5)");
+}
+
+void validate(const BishPaParams& p) {
+  auto fail = [](const std::string& what) { throw InvalidInput("BiSH-PA parameters: " + what); };
+  if (p.image_size < 16 || p.image_size > 2048)
+    fail("image_size " + std::to_string(p.image_size) + " outside [16, 2048]");
+  if (p.dataset_slabs < 1 || p.dataset_slabs > kMaxSlabs)
+    fail("dataset_slabs " + std::to_string(p.dataset_slabs) + " outside [1, " +
+         std::to_string(kMaxSlabs) + "]");
+  if (p.test_slabs < 1 || p.test_slabs > kMaxSlabs)
+    fail("test_slabs " + std::to_string(p.test_slabs) + " outside [1, " +
+         std::to_string(kMaxSlabs) + "]");
+  if (p.prototypes < 1) fail("prototypes must be >= 1");
+  if (!(p.surfel_radius >= 0.f)) fail("surfel_radius must be >= 0");
+  // The view set must parse: frame a dummy centre.
+  ViewFraming framing{Eigen::Vector3f::Zero(), 1.f};
+  const auto views = make_views(p.views, Intrinsics::square(p.image_size), framing);
+  if (views.empty()) fail("view set '" + p.views + "' is empty");
+}
+
+std::string_view to_string(SlabMethod method) {
+  switch (method) {
+    case SlabMethod::persistence:
+      return "persistence";
+    case SlabMethod::persistence_clean:
+      return "persistence-clean";
+    case SlabMethod::topology:
+      return "topology";
+  }
+  return "?";
+}
+
+SlabMethod slab_method_from_string(std::string_view name) {
+  if (name == "persistence") return SlabMethod::persistence;
+  if (name == "persistence-clean") return SlabMethod::persistence_clean;
+  if (name == "topology") return SlabMethod::topology;
+  throw InvalidInput("unknown slab method '" + std::string(name) +
+                     "' (expected persistence, persistence-clean or topology)");
+}
+
+std::string_view to_string(CentreMode mode) {
+  return mode == CentreMode::paper ? "paper" : "ref";
+}
+
+CentreMode centre_mode_from_string(std::string_view name) {
+  if (name == "paper") return CentreMode::paper;
+  if (name == "ref") return CentreMode::ref;
+  throw InvalidInput("unknown centre mode '" + std::string(name) + "' (expected paper or ref)");
+}
+
+}  // namespace partgrasp

@@ -1,0 +1,86 @@
+#include "partgrasp/pipeline/recognition/categorizer.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <climits>
+
+#include <tbb/parallel_for.h>
+
+#include "partgrasp/engine/error.hpp"
+
+namespace partgrasp {
+
+namespace {
+
+// Σ_{G′ ∈ bank} min_k BiSH(G_k, G′): the reverse half of eq. (3), the test image first as
+// always (spec §4). Pruned per G′ by the lower bound, exactly.
+std::int64_t reverse_sum(std::span<const SlabImage> test, std::span<const SlabImage* const> bank,
+                         const BishOptions& bish_options, bool prune, std::int64_t& evaluated) {
+  std::int64_t sum = 0;
+  for (const SlabImage* g : bank) {
+    int best = INT_MAX;
+    for (const SlabImage& t : test) {
+      if (prune && bish_lower_bound(t, *g, bish_options) >= best) continue;
+      ++evaluated;
+      best = std::min(best, bish(t, *g, bish_options));
+    }
+    sum += best;
+  }
+  return sum;
+}
+
+}  // namespace
+
+Categorization categorize(const PartDataset& ds, const TestViews& test,
+                          const CategorizeOptions& options) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const int categories = int(ds.categories.size());
+  if (categories == 0) throw InvalidInput("categorize: the dataset has no categories");
+  if (test.slabs.empty()) throw InvalidInput("categorize: no test views");
+
+  std::vector<std::vector<const SlabImage*>> banks(categories);
+  for (int c = 0; c < categories; ++c) {
+    // A category without prototypes is searched whole (as the reference does).
+    banks[c] = options.all_images || ds.categories[c].prototypes.empty() ? ds.category_bank(c)
+                                                                         : ds.prototype_bank(c);
+  }
+  SearchOptions search;
+  search.bish = ds.params.bish_options();
+  search.prune = options.prune;
+  search.parallel = false;  // parallel over (category, view) instead
+
+  const int views = int(test.slabs.size());
+  std::vector<std::int64_t> nearest(std::size_t(categories) * views, 0);
+  std::vector<SearchStats> stats(std::size_t(categories) * views);
+  tbb::parallel_for(0, categories * views, [&](int cv) {
+    const int c = cv / views, k = cv % views;
+    const NearestImage hit = nearest_image(test.slabs[k], banks[c], search, &stats[cv]);
+    nearest[cv] = banks[c].empty() ? std::int64_t(INT_MAX) : hit.value;
+  });
+
+  Categorization out;
+  out.scores.assign(categories, 0);
+  for (int c = 0; c < categories; ++c)
+    for (int k = 0; k < views; ++k) out.scores[c] += nearest[std::size_t(c) * views + k];
+  for (const SearchStats& s : stats) {
+    out.pairs_considered += s.candidates;
+    out.pairs_evaluated += s.evaluated;
+  }
+  if (options.distance == SetDistance::symmetric) {
+    std::vector<std::int64_t> reverse(categories, 0), evaluated(categories, 0);
+    tbb::parallel_for(0, categories, [&](int c) {
+      reverse[c] = reverse_sum(test.slabs, banks[c], search.bish, options.prune, evaluated[c]);
+    });
+    for (int c = 0; c < categories; ++c) {
+      out.scores[c] = std::min(out.scores[c], reverse[c]);  // eq. (3)
+      out.pairs_considered += std::int64_t(banks[c].size()) * views;
+      out.pairs_evaluated += evaluated[c];
+    }
+  }
+  // eq. (5): the least score; the first category (by name) on ties.
+  out.category = int(std::min_element(out.scores.begin(), out.scores.end()) - out.scores.begin());
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+}  // namespace partgrasp

@@ -1,0 +1,297 @@
+// The part dataset file (part_dataset.hpp): "PGPARTDS", u32 format version, u32 length + JSON
+// (parameters, categories, clouds), u64 image count, then per image its slabs and label runs.
+// Little-endian, fixed-width fields written one by one (no struct padding in the file).
+#include <cstring>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "partgrasp/engine/atomic_file.hpp"
+#include "partgrasp/engine/error.hpp"
+#include "partgrasp/engine/file_bytes.hpp"
+#include "partgrasp/pipeline/recognition/part_dataset.hpp"
+#include "partgrasp/pipeline/version.hpp"
+
+namespace partgrasp {
+
+namespace {
+
+constexpr char kMagic[8] = {'P', 'G', 'P', 'A', 'R', 'T', 'D', 'S'};
+
+class Writer {
+ public:
+  explicit Writer(std::ostream& out) : out_(out) {}
+  template <typename T>
+  void put(T v) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    out_.write(reinterpret_cast<const char*>(&v), sizeof v);
+  }
+  void bytes(const void* p, std::size_t n) {
+    out_.write(static_cast<const char*>(p), std::streamsize(n));
+  }
+
+ private:
+  std::ostream& out_;
+};
+
+// Bounds-checked reads; every failure names the file and the element being read.
+class Reader {
+ public:
+  Reader(std::string_view data, std::string file) : data_(data), file_(std::move(file)) {}
+  template <typename T>
+  T get(const std::string& element) {
+    T v;
+    need(sizeof v, element);
+    std::memcpy(&v, data_.data() + pos_, sizeof v);
+    pos_ += sizeof v;
+    return v;
+  }
+  std::string_view take(std::size_t n, const std::string& element) {
+    need(n, element);
+    std::string_view s = data_.substr(pos_, n);
+    pos_ += n;
+    return s;
+  }
+  [[noreturn]] void fail(const std::string& element, const std::string& what) const {
+    throw ParseError(file_, 0, element + ": " + what);
+  }
+  bool at_end() const { return pos_ == data_.size(); }
+
+ private:
+  void need(std::size_t n, const std::string& element) const {
+    if (data_.size() - pos_ < n)
+      fail(element, "the file ends early (truncated at byte " + std::to_string(data_.size()) + ")");
+  }
+  std::string_view data_;
+  std::size_t pos_ = 0;
+  std::string file_;
+};
+
+void write_slab_set(Writer& w, const SlabSet& s) {
+  w.put(std::uint8_t(s.direction));
+  w.put(std::int32_t(s.lines));
+  w.put(std::int32_t(s.length));
+  w.put(std::uint32_t(s.slabs.size()));
+  for (const Slab& k : s.slabs) {
+    for (std::int16_t v : {k.start, k.end, k.rep, k.first, k.last, k.run_count, k.hole_count})
+      w.put(v);
+    w.put(k.pixels);
+    w.put(k.run_offset);
+    w.put(k.hole_offset);
+  }
+  w.put(std::uint32_t(s.runs.size()));
+  for (const Run& r : s.runs) {
+    w.put(r.first);
+    w.put(r.last);
+  }
+}
+
+SlabSet read_slab_set(Reader& r, const std::string& element) {
+  SlabSet s;
+  const auto dir = r.get<std::uint8_t>(element);
+  if (dir > 1) r.fail(element, "direction " + std::to_string(dir) + ", expected 0 or 1");
+  s.direction = Direction(dir);
+  s.lines = r.get<std::int32_t>(element);
+  s.length = r.get<std::int32_t>(element);
+  if (s.lines < 0 || s.lines > 32000 || s.length < 0 || s.length > 32000)
+    r.fail(element, "image size out of range");
+  const auto count = r.get<std::uint32_t>(element);
+  if (count > std::uint32_t(kMaxSlabs))
+    r.fail(element, std::to_string(count) + " slabs, at most " + std::to_string(kMaxSlabs));
+  s.slabs.resize(count);
+  for (Slab& k : s.slabs) {
+    for (std::int16_t* v :
+         {&k.start, &k.end, &k.rep, &k.first, &k.last, &k.run_count, &k.hole_count})
+      *v = r.get<std::int16_t>(element);
+    k.pixels = r.get<std::int32_t>(element);
+    k.run_offset = r.get<std::uint32_t>(element);
+    k.hole_offset = r.get<std::uint32_t>(element);
+  }
+  const auto runs = r.get<std::uint32_t>(element);
+  if (runs > 4u * 32000u * 32u) r.fail(element, "run count out of range");
+  s.runs.resize(runs);
+  for (Run& run : s.runs) {
+    run.first = r.get<std::int16_t>(element);
+    run.last = r.get<std::int16_t>(element);
+  }
+  for (std::size_t i = 0; i < s.slabs.size(); ++i) {
+    const Slab& k = s.slabs[i];
+    const std::string slab = element + " slab " + std::to_string(i);
+    if (k.start < 0 || k.start > k.end || k.end >= s.lines || k.rep < k.start || k.rep > k.end)
+      r.fail(slab, "line range out of order or outside the image");
+    if (k.run_count < 1 || k.hole_count != k.run_count + 1 ||
+        std::size_t(k.run_offset) + k.run_count > s.runs.size() ||
+        std::size_t(k.hole_offset) + k.hole_count > s.runs.size())
+      r.fail(slab, "runs outside the run table");
+  }
+  return s;
+}
+
+}  // namespace
+
+void save_part_dataset(const PartDataset& ds, const std::filesystem::path& path) {
+  nlohmann::json meta;
+  const BishPaParams& p = ds.params;
+  meta["partgrasp_version"] = std::string(version());
+  meta["params"] = {{"name", p.name},
+                    {"image_size", p.image_size},
+                    {"dataset_slabs", p.dataset_slabs},
+                    {"test_slabs", p.test_slabs},
+                    {"views", p.views},
+                    {"centre", to_string(p.centre)},
+                    {"surfel_radius", p.surfel_radius},
+                    {"drop_border", p.drop_border},
+                    {"slab_method", to_string(p.slab_method)},
+                    {"dp_compat", p.dp_compat},
+                    {"prototypes", p.prototypes},
+                    {"prototypes_compat", p.prototypes_compat},
+                    {"seed", p.seed}};
+  meta["categories"] = nlohmann::json::array();
+  for (const DatasetCategory& c : ds.categories)
+    meta["categories"].push_back({{"name", c.name},
+                                  {"labels", c.labels},
+                                  {"clouds", c.clouds},
+                                  {"prototypes", c.prototypes}});
+  meta["clouds"] = nlohmann::json::array();
+  for (const DatasetCloud& c : ds.clouds)
+    meta["clouds"].push_back({{"name", c.name},
+                              {"category", c.category},
+                              {"first_image", c.first_image},
+                              {"image_count", c.image_count}});
+  const std::string json = meta.dump();
+
+  write_atomically(path, [&](std::ostream& out) {
+    Writer w(out);
+    w.bytes(kMagic, sizeof kMagic);
+    w.put(PartDataset::kFormatVersion);
+    w.put(std::uint32_t(json.size()));
+    w.bytes(json.data(), json.size());
+    w.put(std::uint64_t(ds.images.size()));
+    for (const DatasetImage& im : ds.images) {
+      w.put(im.cloud);
+      w.put(im.view);
+      write_slab_set(w, im.slabs.rows);
+      write_slab_set(w, im.slabs.cols);
+      w.put(std::int32_t(im.labels.width));
+      w.put(std::int32_t(im.labels.height));
+      w.put(std::uint32_t(im.labels.runs.size()));
+      for (std::uint32_t o : im.labels.offsets) w.put(o);
+      for (const LabelRun& r : im.labels.runs) {
+        w.put(r.first);
+        w.put(r.last);
+        w.put(r.label);
+      }
+    }
+  });
+}
+
+PartDataset load_part_dataset(const std::filesystem::path& path) {
+  const std::string data = read_file_bytes(path);
+  Reader r(data, path.string());
+  const std::string_view magic = r.take(sizeof kMagic, "header");
+  if (std::memcmp(magic.data(), kMagic, sizeof kMagic) != 0)
+    r.fail("header", "not a partgrasp part dataset (expected the magic PGPARTDS)");
+  const auto format = r.get<std::uint32_t>("header");
+  if (format != PartDataset::kFormatVersion)
+    r.fail("header", "format version " + std::to_string(format) + ", this build reads version " +
+                         std::to_string(PartDataset::kFormatVersion) + "; rebuild the dataset");
+  const auto json_size = r.get<std::uint32_t>("header");
+  const std::string_view json = r.take(json_size, "metadata");
+
+  PartDataset ds;
+  try {
+    const nlohmann::json meta = nlohmann::json::parse(json);
+    const auto& p = meta.at("params");
+    ds.params.name = p.at("name").get<std::string>();
+    ds.params.image_size = p.at("image_size").get<int>();
+    ds.params.dataset_slabs = p.at("dataset_slabs").get<int>();
+    ds.params.test_slabs = p.at("test_slabs").get<int>();
+    ds.params.views = p.at("views").get<std::string>();
+    ds.params.centre = centre_mode_from_string(p.at("centre").get<std::string>());
+    ds.params.surfel_radius = p.at("surfel_radius").get<float>();
+    ds.params.drop_border = p.at("drop_border").get<bool>();
+    ds.params.slab_method = slab_method_from_string(p.at("slab_method").get<std::string>());
+    ds.params.dp_compat = p.at("dp_compat").get<bool>();
+    ds.params.prototypes = p.at("prototypes").get<int>();
+    ds.params.prototypes_compat = p.at("prototypes_compat").get<bool>();
+    ds.params.seed = p.at("seed").get<std::uint64_t>();
+    for (const auto& c : meta.at("categories"))
+      ds.categories.push_back({c.at("name").get<std::string>(),
+                               c.at("labels").get<std::vector<std::string>>(),
+                               c.at("clouds").get<std::vector<std::int32_t>>(),
+                               c.at("prototypes").get<std::vector<std::int32_t>>()});
+    for (const auto& c : meta.at("clouds"))
+      ds.clouds.push_back({c.at("name").get<std::string>(), c.at("category").get<std::int32_t>(),
+                           c.at("first_image").get<std::int32_t>(),
+                           c.at("image_count").get<std::int32_t>()});
+  } catch (const nlohmann::json::exception& e) {
+    r.fail("metadata", std::string("bad JSON: ") + e.what());
+  } catch (const InvalidInput& e) {
+    r.fail("metadata", e.what());
+  }
+  try {
+    validate(ds.params);
+  } catch (const InvalidInput& e) {
+    r.fail("params", e.what());
+  }
+
+  const auto count = r.get<std::uint64_t>("image table");
+  if (count > 100'000'000)
+    r.fail("image table", "image count " + std::to_string(count) + " out of range");
+  ds.images.resize(count);
+  for (std::uint64_t i = 0; i < count; ++i) {
+    const std::string element = "image " + std::to_string(i);
+    DatasetImage& im = ds.images[i];
+    im.cloud = r.get<std::int32_t>(element);
+    im.view = r.get<std::int32_t>(element);
+    im.slabs.rows = read_slab_set(r, element + " rows");
+    im.slabs.cols = read_slab_set(r, element + " cols");
+    im.labels.width = r.get<std::int32_t>(element);
+    im.labels.height = r.get<std::int32_t>(element);
+    if (im.labels.width != ds.params.image_size || im.labels.height != ds.params.image_size)
+      r.fail(element, "label image size differs from the parameters' image size");
+    const auto runs = r.get<std::uint32_t>(element);
+    im.labels.offsets.resize(std::size_t(im.labels.height) + 1);
+    for (auto& o : im.labels.offsets) o = r.get<std::uint32_t>(element);
+    if (im.labels.offsets.front() != 0 || im.labels.offsets.back() != runs ||
+        !std::is_sorted(im.labels.offsets.begin(), im.labels.offsets.end()))
+      r.fail(element, "label run offsets inconsistent");
+    im.labels.runs.resize(runs);
+    for (LabelRun& run : im.labels.runs) {
+      run.first = r.get<std::int16_t>(element);
+      run.last = r.get<std::int16_t>(element);
+      run.label = r.get<std::int16_t>(element);
+      if (run.first < 0 || run.first > run.last || run.last >= im.labels.width || run.label < 0)
+        r.fail(element, "label run out of range");
+    }
+  }
+  if (!r.at_end()) r.fail("end", "unexpected bytes after the last image");
+
+  // Cross-references.
+  for (std::size_t c = 0; c < ds.clouds.size(); ++c) {
+    const DatasetCloud& cl = ds.clouds[c];
+    if (cl.category < 0 || cl.category >= int(ds.categories.size()) || cl.first_image < 0 ||
+        cl.image_count < 0 || std::uint64_t(cl.first_image) + cl.image_count > count)
+      r.fail("cloud " + std::to_string(c), "category or image range out of range");
+  }
+  for (std::size_t k = 0; k < ds.categories.size(); ++k) {
+    const DatasetCategory& cat = ds.categories[k];
+    for (auto list : {&cat.clouds, &cat.prototypes})
+      for (std::int32_t c : *list)
+        if (c < 0 || c >= int(ds.clouds.size()) || ds.clouds[c].category != int(k))
+          r.fail("category " + cat.name, "cloud index " + std::to_string(c) + " out of range");
+  }
+  for (std::uint64_t i = 0; i < count; ++i) {
+    const DatasetImage& im = ds.images[i];
+    if (im.cloud < 0 || im.cloud >= int(ds.clouds.size()))
+      r.fail("image " + std::to_string(i), "cloud index out of range");
+    const int labels = int(ds.categories[ds.clouds[im.cloud].category].labels.size());
+    for (const LabelRun& run : im.labels.runs)
+      if (run.label >= labels)
+        r.fail("image " + std::to_string(i), "label " + std::to_string(run.label) +
+                                                 " but the category has " + std::to_string(labels));
+  }
+  return ds;
+}
+
+}  // namespace partgrasp

@@ -1,0 +1,104 @@
+#include "partgrasp/pipeline/recognition/segmenter.hpp"
+
+#include <chrono>
+
+#include <tbb/parallel_for.h>
+
+#include "partgrasp/engine/error.hpp"
+#include "partgrasp/kernels/image_search.hpp"
+
+namespace partgrasp {
+
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+struct Vote {
+  std::int32_t point;
+  std::int16_t label;
+  float weight;
+};
+
+}  // namespace
+
+Segmentation segment(const PartDataset& ds, int category, const SurfelCloud& cloud,
+                     const TestViews& test, const SegmentOptions& options) {
+  if (category < 0 || category >= int(ds.categories.size()))
+    throw InvalidInput("segment: category index " + std::to_string(category) + " out of range");
+  const int views = int(test.slabs.size());
+  const int labels = int(ds.categories[category].labels.size());
+  if (labels == 0)
+    throw InvalidInput("segment: category " + ds.categories[category].name + " has no part labels");
+  const std::vector<std::int32_t> ids = ds.category_image_ids(category);
+  const std::vector<const SlabImage*> bank = ds.category_bank(category);
+  if (bank.empty())
+    throw InvalidInput("segment: category " + ds.categories[category].name + " has no images");
+
+  Segmentation out;
+  out.matched_images.assign(views, -1);
+  out.matched_values.assign(views, 0);
+  auto t0 = std::chrono::steady_clock::now();
+  // spec §5 step 1: the nearest image of the category for each test view.
+  SearchOptions search;
+  search.bish = ds.params.bish_options();
+  search.prune = options.prune;
+  search.parallel = false;
+  tbb::parallel_for(0, views, [&](int k) {
+    const NearestImage hit = nearest_image(test.slabs[k], bank, search);
+    out.matched_images[k] = ids[hit.index];
+    out.matched_values[k] = hit.value;
+  });
+  out.match_s = seconds_since(t0);
+
+  // Steps 2-3: transfer and back-project, per view in parallel; votes summed in view order so
+  // the sums do not depend on the thread count.
+  t0 = std::chrono::steady_clock::now();
+  const int W = test.images.width, H = test.images.height;
+  std::vector<std::vector<Vote>> view_votes(views);
+  tbb::parallel_for(0, views, [&](int k) {
+    const DatasetImage& data = ds.images[out.matched_images[k]];
+    const BishMatch match = bish_match(test.slabs[k], data.slabs, search.bish);
+    std::vector<std::int16_t> transferred(std::size_t(W) * H);
+    std::vector<std::int16_t> scratch(std::size_t(W) + H);
+    std::vector<float> weights(std::size_t(W) * H);
+    const MaskView mask = test.images.mask_view(k);
+    transfer_labels(mask, test.slabs[k], data.slabs, match, data.labels, options.transfer, scratch,
+                    transferred);
+    vote_weights(mask, test.slabs[k], data.slabs, match, options.weights, options.sigma, weights);
+    const std::span<const std::int32_t> index = test.images.index_view(k);
+    std::vector<Vote>& votes = view_votes[k];
+    for (std::size_t p = 0; p < index.size(); ++p)
+      if (index[p] >= 0 && transferred[p] >= 0 && transferred[p] < labels)
+        votes.push_back({index[p], transferred[p], weights[p]});
+  });
+  PointVotes votes(int(cloud.size()), labels);
+  for (const auto& list : view_votes)
+    for (const Vote& v : list) votes.at(v.point, v.label) += v.weight;
+  out.transfer_s = seconds_since(t0);
+
+  // Step 4 and spec §6.
+  t0 = std::chrono::steady_clock::now();
+  std::vector<int> provisional = provisional_labels(votes);
+  for (int l : provisional) out.voted_points += l >= 0;
+  if (out.voted_points == 0)
+    throw NoSolution("segment: no point of the cloud received a label vote");
+  fill_unlabelled_nearest(cloud.positions, provisional);
+  out.provisional = provisional;
+  switch (options.refine) {
+    case Refinement::none:
+      out.labels = provisional;
+      break;
+    case Refinement::icm:
+      out.labels = refine_icm(cloud.positions, votes, provisional, options.icm);
+      break;
+    case Refinement::graphcut:
+      out.labels = refine_graphcut(cloud.positions, votes, provisional, options.graphcut);
+      break;
+  }
+  out.refine_s = seconds_since(t0);
+  return out;
+}
+
+}  // namespace partgrasp

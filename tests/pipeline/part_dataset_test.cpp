@@ -1,0 +1,206 @@
+// PartDataset: building from labelled clouds, the file round trip, and typed errors for bad files.
+#include "partgrasp/pipeline/recognition/part_dataset.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "partgrasp/engine/error.hpp"
+#include "partgrasp/pipeline/recognition/prototypes.hpp"
+#include "partgrasp/pipeline/recognition/test_views.hpp"
+#include "recognition_fixtures.hpp"
+#include "test_support.hpp"
+
+namespace partgrasp {
+namespace {
+
+BishPaParams small_params() {
+  BishPaParams p = bish_pa_params("P1");
+  p.image_size = 64;  // small images keep the test fast; the logic is size-independent
+  return p;
+}
+
+const PartDataset& small_dataset() {
+  static const PartDataset ds =
+      build_part_dataset(test::builtin_training_set({"torus", "mug", "box"}, 3), small_params());
+  return ds;
+}
+
+TEST(PartDataset, BuildsSortedCategoriesCloudsAndImages) {
+  const PartDataset& ds = small_dataset();
+  ASSERT_EQ(ds.categories.size(), 3u);
+  EXPECT_EQ(ds.categories[0].name, "box");  // sorted by name (Q19)
+  EXPECT_EQ(ds.categories[1].name, "mug");
+  EXPECT_EQ(ds.categories[2].name, "torus");
+  EXPECT_EQ(ds.categories[1].labels, (std::vector<std::string>{"body", "handle"}));
+  EXPECT_EQ(ds.clouds.size(), 9u);
+  EXPECT_EQ(ds.images.size(), 9u * 40u);
+  for (std::size_t c = 0; c < ds.clouds.size(); ++c) {
+    const DatasetCloud& cloud = ds.clouds[c];
+    EXPECT_EQ(cloud.image_count, 40);
+    for (int v = 0; v < cloud.image_count; ++v) {
+      const DatasetImage& im = ds.images[cloud.first_image + v];
+      EXPECT_EQ(im.cloud, int(c));
+      EXPECT_EQ(im.view, v);
+      EXPECT_LE(im.slabs.rows.count(), 5);
+      EXPECT_GT(im.slabs.rows.count(), 0);
+      EXPECT_EQ(im.labels.width, 64);
+    }
+  }
+  for (const DatasetCategory& cat : ds.categories) EXPECT_EQ(cat.prototypes.size(), 2u);
+}
+
+TEST(PartDataset, LabelImagesMatchTheRenderedLabels) {
+  // The stored label runs are the projector's label plane, run-length encoded.
+  const PartDataset& ds = small_dataset();
+  const auto clouds = test::builtin_training_set({"mug"}, 1);
+  const TestViews views = make_test_views(clouds[0].cloud, ds.params, "cpu", true);
+  const int mug0 = ds.categories[1].clouds[0];
+  for (int v = 0; v < 40; ++v) {
+    const DatasetImage& im = ds.images[ds.clouds[mug0].first_image + v];
+    std::vector<std::int16_t> plane(64 * 64);
+    expand_label_run_image(im.labels, plane);
+    const auto rendered = views.images.label_view(v);
+    ASSERT_TRUE(std::equal(plane.begin(), plane.end(), rendered.begin())) << "view " << v;
+  }
+}
+
+TEST(PartDataset, FileRoundTripIsExact) {
+  const PartDataset& ds = small_dataset();
+  test::TempDir dir;
+  save_part_dataset(ds, dir / "ds.pgds");
+  const PartDataset back = load_part_dataset(dir / "ds.pgds");
+  EXPECT_EQ(back.params.image_size, ds.params.image_size);
+  EXPECT_EQ(back.params.views, ds.params.views);
+  ASSERT_EQ(back.categories.size(), ds.categories.size());
+  for (std::size_t c = 0; c < ds.categories.size(); ++c) {
+    EXPECT_EQ(back.categories[c].name, ds.categories[c].name);
+    EXPECT_EQ(back.categories[c].labels, ds.categories[c].labels);
+    EXPECT_EQ(back.categories[c].clouds, ds.categories[c].clouds);
+    EXPECT_EQ(back.categories[c].prototypes, ds.categories[c].prototypes);
+  }
+  ASSERT_EQ(back.images.size(), ds.images.size());
+  for (std::size_t i = 0; i < ds.images.size(); ++i) {
+    const DatasetImage &a = ds.images[i], &b = back.images[i];
+    ASSERT_EQ(a.labels.runs, b.labels.runs);
+    ASSERT_EQ(a.labels.offsets, b.labels.offsets);
+    for (auto [sa, sb] :
+         {std::pair{&a.slabs.rows, &b.slabs.rows}, {&a.slabs.cols, &b.slabs.cols}}) {
+      ASSERT_EQ(sa->runs, sb->runs);
+      ASSERT_EQ(sa->slabs.size(), sb->slabs.size());
+      for (std::size_t k = 0; k < sa->slabs.size(); ++k) {
+        EXPECT_EQ(sa->slabs[k].start, sb->slabs[k].start);
+        EXPECT_EQ(sa->slabs[k].end, sb->slabs[k].end);
+        EXPECT_EQ(sa->slabs[k].rep, sb->slabs[k].rep);
+        EXPECT_EQ(sa->slabs[k].pixels, sb->slabs[k].pixels);
+      }
+    }
+  }
+}
+
+std::string file_bytes(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+void expect_parse_error(const std::filesystem::path& p, const std::string& fragment) {
+  try {
+    load_part_dataset(p);
+    FAIL() << "no error for " << p;
+  } catch (const ParseError& e) {
+    EXPECT_EQ(e.file(), p.string());
+    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+  }
+}
+
+TEST(PartDataset, BadFilesGiveTypedErrors) {
+  const PartDataset& ds = small_dataset();
+  test::TempDir dir;
+  save_part_dataset(ds, dir / "ds.pgds");
+  const std::string good = file_bytes(dir / "ds.pgds");
+
+  test::write_text(dir / "magic.pgds", "NOTADATASET" + good.substr(11));
+  expect_parse_error(dir / "magic.pgds", "magic");
+
+  std::string version = good;
+  version[8] = 99;
+  test::write_text(dir / "version.pgds", version);
+  expect_parse_error(dir / "version.pgds", "format version 99");
+
+  for (std::size_t cut : {std::size_t(5), std::size_t(20), good.size() / 2, good.size() - 1}) {
+    test::write_text(dir / "cut.pgds", good.substr(0, cut));
+    expect_parse_error(dir / "cut.pgds", "truncated");
+  }
+  test::write_text(dir / "trailing.pgds", good + "x");
+  expect_parse_error(dir / "trailing.pgds", "unexpected bytes");
+}
+
+TEST(PartDataset, RejectsUnlabelledAndBadLabels) {
+  auto clouds = test::builtin_training_set({"mug"}, 1);
+  clouds[0].cloud.labels.clear();
+  EXPECT_THROW(build_part_dataset(clouds, small_params()), InvalidInput);
+  clouds = test::builtin_training_set({"mug"}, 1);
+  clouds[0].cloud.labels[7] = 5;  // only 2 label names
+  try {
+    build_part_dataset(clouds, small_params());
+    FAIL();
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("surfel 7"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(build_part_dataset({}, small_params()), InvalidInput);
+}
+
+TEST(Prototypes, KMedoidsFindsOneMedoidPerClearCluster) {
+  // Two well separated groups {0,1,2} and {3,4,5} on a line.
+  const std::vector<double> x = {0, 1, 2, 100, 101, 103};
+  const int n = 6;
+  std::vector<std::int64_t> d(n * n);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) d[i * n + j] = std::int64_t(std::abs(x[i] - x[j]));
+  EXPECT_EQ(k_medoids(d, n, 2, false, 1), (std::vector<int>{1, 4}));
+  for (std::uint64_t seed = 1; seed < 20; ++seed) {
+    const auto m = k_medoids(d, n, 2, true, seed);
+    ASSERT_EQ(m.size(), 2u);
+    EXPECT_LT(m[0], 3);
+    EXPECT_GE(m[1], 3);
+    EXPECT_EQ(m, k_medoids(d, n, 2, true, seed));  // seeded: deterministic
+  }
+  EXPECT_EQ(k_medoids(d, n, 8, false, 1).size(), 6u);  // fewer rows than k: all
+}
+
+TEST(Prototypes, PamIsOptimalOnSmallRandomMatrices) {
+  // PAM (BUILD + SWAP) is a local search; on small matrices compare its total cost with the
+  // brute-force optimum over all 2-subsets: within 20 % always, exact on 90 %.
+  std::mt19937_64 rng(7);
+  int exact = 0, cases = 200;
+  for (int t = 0; t < cases; ++t) {
+    const int n = 4 + int(rng() % 6);
+    std::vector<double> px(n), py(n);
+    for (int i = 0; i < n; ++i) px[i] = double(rng() % 1000), py[i] = double(rng() % 1000);
+    std::vector<std::int64_t> d(n * n);
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j)
+        d[i * n + j] = std::int64_t(std::hypot(px[i] - px[j], py[i] - py[j]));
+    auto cost = [&](const std::vector<int>& m) {
+      std::int64_t s = 0;
+      for (int i = 0; i < n; ++i) {
+        std::int64_t best = INT64_MAX;
+        for (int j : m) best = std::min(best, d[i * n + j]);
+        s += best;
+      }
+      return s;
+    };
+    std::int64_t optimum = INT64_MAX;
+    for (int a = 0; a < n; ++a)
+      for (int b = a + 1; b < n; ++b) optimum = std::min(optimum, cost({a, b}));
+    const std::int64_t got = cost(k_medoids(d, n, 2, false, 1));
+    EXPECT_LE(double(got), 1.2 * double(optimum));
+    exact += got == optimum;
+  }
+  EXPECT_GE(exact, cases * 9 / 10) << exact << " of " << cases << " exact";
+}
+
+}  // namespace
+}  // namespace partgrasp
