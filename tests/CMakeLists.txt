@@ -52,4 +52,9 @@ add_test(NAME cli.render_builtin
 add_test(NAME cli.bad_input
   COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:partgrasp> -DWORK=${CMAKE_CURRENT_BINARY_DIR}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_input.cmake)
-set_tests_properties(cli.render_builtin cli.bad_input PROPERTIES LABELS cli)
+add_test(NAME cli.recognition
+  COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:partgrasp> -DWORK=${CMAKE_CURRENT_BINARY_DIR}
+          -DPSB=${PARTGRASP_SHARED_DIR}/data/psb
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/recognition.cmake)
+set_tests_properties(cli.recognition PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:")
+set_tests_properties(cli.render_builtin cli.bad_input cli.recognition PROPERTIES LABELS cli)

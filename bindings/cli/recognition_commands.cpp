@@ -17,6 +17,7 @@
 #include "partgrasp/pipeline/eval/psb_eval.hpp"
 #include "partgrasp/pipeline/recognition/categorizer.hpp"
 #include "partgrasp/pipeline/recognition/part_dataset.hpp"
+#include "partgrasp/pipeline/recognition/query_input.hpp"
 #include "partgrasp/pipeline/recognition/segmenter.hpp"
 #include "partgrasp/pipeline/version.hpp"
 
@@ -270,15 +271,6 @@ int run_dataset_info(Commands& c) {
   return 0;
 }
 
-LoadedInput load_query(const std::string& input, const PartDataset& ds) {
-  LoadOptions lo;
-  lo.surfel_radius = ds.params.surfel_radius;
-  LoadedInput in = load_surfels(input, lo);
-  in.cloud.labels.clear();  // a query's own labels (if any) play no part
-  in.cloud.label_set = {};
-  return in;
-}
-
 nlohmann::json scores_json(const PartDataset& ds, const Categorization& cat) {
   nlohmann::json s = nlohmann::json::object();
   for (std::size_t i = 0; i < ds.categories.size(); ++i) s[ds.categories[i].name] = cat.scores[i];
@@ -288,7 +280,7 @@ nlohmann::json scores_json(const PartDataset& ds, const Categorization& cat) {
 int run_categorize(Commands& c) {
   const auto t_load = std::chrono::steady_clock::now();
   const PartDataset ds = load_part_dataset(c.ds_path);
-  const LoadedInput in = load_query(c.input, ds);
+  const LoadedInput in = load_query(c.input, ds.params);
   const double load_s = seconds_since(t_load);
   const TestViews views = make_test_views(in.cloud, ds.params, c.query.backend);
   const Categorization cat = categorize(ds, views, c.query.categorize());
@@ -316,7 +308,7 @@ int run_categorize(Commands& c) {
 int run_segment(Commands& c) {
   const auto t_load = std::chrono::steady_clock::now();
   const PartDataset ds = load_part_dataset(c.ds_path);
-  const LoadedInput in = load_query(c.input, ds);
+  const LoadedInput in = load_query(c.input, ds.params);
   const double load_s = seconds_since(t_load);
   const TestViews views = make_test_views(in.cloud, ds.params, c.query.backend);
   nlohmann::json report = {{"partgrasp_version", std::string(version())},

@@ -77,6 +77,7 @@ LoadedInput load_surfels(std::string_view input, const LoadOptions& o) {
   CloudFile file = parse_cloud(bytes, ext, path.string(), ro);
   LoadedInput in;
   in.kind = "cloud";
+  in.radii_from_file = file.had_radius;
   in.cloud = std::move(file.cloud);
   if (!file.had_normals) {
     estimate_normals(in.cloud, {});

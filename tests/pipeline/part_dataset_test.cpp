@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include "partgrasp/engine/cloud_io.hpp"
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/pipeline/recognition/prototypes.hpp"
 #include "partgrasp/pipeline/recognition/test_views.hpp"
@@ -150,6 +151,39 @@ TEST(PartDataset, RejectsUnlabelledAndBadLabels) {
     EXPECT_NE(std::string(e.what()).find("surfel 7"), std::string::npos) << e.what();
   }
   EXPECT_THROW(build_part_dataset({}, small_params()), InvalidInput);
+}
+
+TEST(PartDataset, ReadsTheReferenceFolderLayout) {
+  // DIR/<category>/<name>.pcd with one RGB colour per part (spec §1.1), as the reference stores
+  // its training clouds: colours become labels shared across the category's clouds.
+  test::TempDir dir;
+  for (const std::string shape : {"mug", "torus"})
+    for (int v = 0; v < 2; ++v) {
+      LabelledCloud c = test::builtin_variant(shape, v);
+      c.cloud.label_set = {};
+      for (const std::string& name : c.label_names) c.cloud.label_set.add(name);
+      std::filesystem::create_directories(dir.path() / shape);
+      CloudWriteOptions wo;
+      wo.write_labels = false;
+      wo.labels_as_colors = true;
+      write_cloud(c.cloud, dir.path() / shape / (c.name + ".pcd"), wo);
+    }
+  const std::vector<LabelledCloud> clouds = load_labelled_folder_clouds(dir.path(), {});
+  ASSERT_EQ(clouds.size(), 4u);
+  EXPECT_EQ(clouds[0].category, "mug");
+  EXPECT_EQ(clouds[0].name, "mug_0");
+  EXPECT_EQ(clouds[0].label_names, clouds[1].label_names);  // the same colours, the same labels
+  ASSERT_EQ(clouds[0].label_names.size(), 2u);
+  EXPECT_EQ(clouds[0].label_names[0][0], '#');
+  // Labels survive the colour round trip point by point.
+  const LabelledCloud truth = test::builtin_variant("mug", 0);
+  for (std::size_t j = 0; j < truth.cloud.size(); ++j)
+    ASSERT_EQ(clouds[0].cloud.labels[j], truth.cloud.labels[j]) << "point " << j;
+  const PartDataset ds = build_part_dataset(clouds, small_params());
+  EXPECT_EQ(ds.categories.size(), 2u);
+  EXPECT_EQ(ds.categories[0].labels.size(), 2u);
+  EXPECT_EQ(load_labelled_folder_clouds(dir.path(), {"torus"}).size(), 2u);
+  EXPECT_THROW(load_labelled_folder_clouds(dir.path() / "none", {}), ParseError);
 }
 
 TEST(Prototypes, KMedoidsFindsOneMedoidPerClearCluster) {

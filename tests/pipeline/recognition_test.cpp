@@ -2,11 +2,15 @@
 // left out of the dataset is recognised and its parts recovered against its ground truth.
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/engine/threads.hpp"
 #include "partgrasp/pipeline/recognition/categorizer.hpp"
+#include "partgrasp/pipeline/recognition/query_input.hpp"
 #include "partgrasp/pipeline/recognition/segmenter.hpp"
 #include "recognition_fixtures.hpp"
+#include "test_support.hpp"
 
 namespace partgrasp {
 namespace {
@@ -86,6 +90,35 @@ TEST(Recognition, SameResultOnAnyThreadCount) {
     EXPECT_EQ(cat.scores, first_scores) << threads << " threads";
   }
   set_thread_count(0);
+}
+
+TEST(Recognition, BareXyzCloudIsSegmentedLikeTheMesh) {
+  // A PCD with only x y z (no normals, no radii), as a depth sensor gives: normals are estimated
+  // and disc radii come from the point spacing (load_query), then recognition runs as usual.
+  const PartDataset ds = build_part_dataset(test::builtin_training_set(kShapes, 4, 1), params());
+  const LabelledCloud truth = test::builtin_variant("mug", 1);
+  test::TempDir dir;
+  {
+    std::ofstream out(dir / "mug.pcd");
+    out << "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH "
+        << truth.cloud.size() << "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS "
+        << truth.cloud.size() << "\nDATA ascii\n";
+    out.precision(9);
+    for (std::size_t j = 0; j < truth.cloud.size(); ++j) {
+      const Eigen::Vector3f p = truth.cloud.position(j);
+      out << p.x() << " " << p.y() << " " << p.z() << "\n";
+    }
+  }
+  const LoadedInput in = load_query((dir / "mug.pcd").string(), ds.params);
+  EXPECT_EQ(in.kind, "cloud");
+  EXPECT_TRUE(in.normals_estimated);
+  EXPECT_FALSE(in.radii_from_file);
+  ASSERT_EQ(in.cloud.size(), truth.cloud.size());
+  const TestViews views = make_test_views(in.cloud, ds.params);
+  const Categorization cat = categorize(ds, views);
+  EXPECT_EQ(ds.categories[cat.category].name, "mug");
+  const Segmentation seg = segment(ds, ds.find_category("mug"), in.cloud, views);
+  EXPECT_GE(accuracy(seg.labels, truth, ds.categories[ds.find_category("mug")].labels), 0.85);
 }
 
 TEST(Recognition, BadRequestsAreTypedErrors) {

@@ -34,6 +34,7 @@ struct LoadedInput {
   std::string kind;  // "mesh", "cloud" or "builtin"
   std::size_t mesh_vertices = 0, mesh_faces = 0;
   bool normals_estimated = false;
+  bool radii_from_file = false;  // a cloud file with a radius field (meshes: false)
   float surfel_radius = 0.f;  // the radius used for mesh surfels
 };
 

@@ -15,9 +15,9 @@ struct PartDataset;
 std::vector<std::int64_t> cloud_distance_matrix(const PartDataset& dataset, int category);
 
 // k-medoids with k = dataset.params.prototypes over a symmetric n x n matrix. Clean: PAM (BUILD,
-// then SWAP until no swap lowers the total cost; deterministic) or compat (the reference: random distinct initial
-// medoids from `seed`, integer mean distances, stop after 5 unchanged iterations). Returns the
-// medoids' row indices, ascending; all rows when n <= k.
+// then SWAP until no swap lowers the total cost; deterministic) or compat (the reference: random
+// distinct initial medoids from `seed`, integer mean distances, stop after 5 unchanged iterations).
+// Returns the medoids' row indices, ascending; all rows when n <= k.
 std::vector<int> k_medoids(const std::vector<std::int64_t>& distance, int n, int k, bool compat,
                            std::uint64_t seed);
 
