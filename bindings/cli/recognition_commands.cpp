@@ -15,6 +15,7 @@
 #include "partgrasp/engine/load_input.hpp"
 #include "partgrasp/engine/threads.hpp"
 #include "partgrasp/pipeline/eval/psb_eval.hpp"
+#include "partgrasp/pipeline/recognition/builtin_dataset.hpp"
 #include "partgrasp/pipeline/recognition/categorizer.hpp"
 #include "partgrasp/pipeline/recognition/part_dataset.hpp"
 #include "partgrasp/pipeline/recognition/query_input.hpp"
@@ -202,7 +203,14 @@ int run_dataset_build(Commands& c) {
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<LabelledCloud> clouds;
   std::string layout;
-  if (is_psb_folder(from)) {
+  if (c.from == "builtin") {
+    // The shipped training set: four variants of each built-in shape (variants 1..4, so that
+    // builtin:NAME, close to variant 0, is a query the dataset has not seen).
+    layout = "builtin";
+    std::vector<std::string> shapes = split_list(c.categories);
+    if (shapes.empty()) shapes = {"box", "mug", "sphere", "torus"};
+    clouds = builtin_clouds(shapes, 1, 4, params);
+  } else if (is_psb_folder(from)) {
     layout = "psb";
     clouds =
         load_psb_clouds(from, split_list(c.categories), split_ints(c.models, "--models"), params);
@@ -421,9 +429,10 @@ void RecognitionCommands::add_to(CLI::App& app) {
   c.dataset_build = c.dataset->add_subcommand(
       "build", "Render, cut and prototype labelled clouds into one dataset file");
   c.dataset_build
-      ->add_option("--from", c.from,
-                   "A PSB folder (categories.tsv, folds.tsv) or a folder of <category>/<name>.pcd "
-                   "with RGB part labels (detected)")
+      ->add_option(
+          "--from", c.from,
+          "A PSB folder (categories.tsv, folds.tsv), a folder of <category>/<name>.pcd with RGB "
+          "part labels (detected), or 'builtin' (variants of the built-in shapes)")
       ->required();
   c.dataset_build->add_option("--out", c.out, "The dataset file to write")->required();
   c.dataset_build->add_option("--categories", c.categories, "Only these categories (a,b,...)");

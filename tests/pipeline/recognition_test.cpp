@@ -65,7 +65,9 @@ TEST(Recognition, LeftOutVariantsAreCategorisedAndSegmented) {
         const double acc = accuracy(seg.labels, truth, ds.categories[c].labels);
         // Only the mug's parts show in its silhouettes; the box's sides and the torus' halves are
         // symmetric, so only the mug has an accuracy floor.
-        if (shape == "mug") EXPECT_GE(acc, 0.9) << "variant " << v << " refine " << int(r);
+        if (shape == "mug") {
+          EXPECT_GE(acc, 0.9) << "variant " << v << " refine " << int(r);
+        }
         for (int l : seg.labels) ASSERT_TRUE(l >= 0 && l < int(ds.categories[c].labels.size()));
       }
     }
