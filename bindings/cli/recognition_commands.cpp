@@ -38,6 +38,8 @@ struct QueryArgs {
   std::string backend = "cpu";
   bool no_prune = false;
   bool all_images = false;
+  double lambda = 4.0;
+  int graph_k = 10;
 
   void add_to(CLI::App* c) {
     c->add_option("--bish-s", bish_s,
@@ -51,6 +53,12 @@ struct QueryArgs {
         ->capture_default_str();
     c->add_option("--backend", backend, "Projection backend: cpu, embree or egl")
         ->capture_default_str();
+    c->add_option("--lambda", lambda, "Graph cut: weight of the smoothness term (spec §6)")
+        ->capture_default_str()
+        ->check(CLI::NonNegativeNumber);
+    c->add_option("--graph-k", graph_k, "Graph cut: neighbours of the kNN graph")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 100));
     c->add_flag("--no-prune", no_prune, "Exhaustive search (no lower-bound pruning; same results)");
     c->add_flag("--all-images", all_images, "Categorise against every image, not only prototypes");
   }
@@ -90,6 +98,8 @@ struct QueryArgs {
       o.transfer.compat = true;
     else
       throw InvalidInput("--transfer '" + transfer + "': expected clean or compat");
+    o.graphcut.lambda = lambda;
+    o.graphcut.neighbours = graph_k;
     o.prune = !no_prune;
     return o;
   }
@@ -103,7 +113,7 @@ struct ParamArgs {
   float radius = -1.f;
   bool prototypes_compat = false;
   bool keep_border = false;
-  bool dp_clean = false;
+  bool dp_compat = false;
 
   void add_to(CLI::App* c) {
     c->add_option("--params", set, "Parameter set of Table II: P1..P5")->capture_default_str();
@@ -112,8 +122,8 @@ struct ParamArgs {
     c->add_option("--radius", radius, "Override: mesh vertex surfel radius (0 = automatic)");
     c->add_flag("--prototypes-compat", prototypes_compat, "The reference's random k-medoids (Q12)");
     c->add_flag("--keep-border", keep_border, "Count border pixels (clean Q5)");
-    c->add_flag("--dp-clean", dp_clean,
-                "Swap DP roles when the test image has fewer slabs (clean Q9)");
+    c->add_flag("--dp-compat", dp_compat,
+                "The reference's DP when the test image has fewer slabs (Q9; default: swap roles)");
   }
   BishPaParams params() const {
     BishPaParams p = bish_pa_params(set);
@@ -123,7 +133,7 @@ struct ParamArgs {
     if (radius >= 0) p.surfel_radius = radius;
     p.prototypes_compat = prototypes_compat;
     p.drop_border = !keep_border;
-    p.dp_compat = !dp_clean;
+    p.dp_compat = dp_compat;
     if (p.centre != named.centre || p.slab_method != named.slab_method ||
         p.surfel_radius != named.surfel_radius || p.prototypes_compat != named.prototypes_compat ||
         p.drop_border != named.drop_border || p.dp_compat != named.dp_compat)

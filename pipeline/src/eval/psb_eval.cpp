@@ -194,6 +194,9 @@ std::string psb_eval_json(const PsbEvalOptions& o, const PsbEvalResult& r) {
                      {"weights", to_string(o.segment.weights)},
                      {"transfer_compat", o.segment.transfer.compat},
                      {"refine", to_string(o.segment.refine)},
+                     {"graphcut_lambda", o.segment.graphcut.lambda},
+                     {"graphcut_neighbours", o.segment.graphcut.neighbours},
+                     {"all_images", o.categorize.all_images},
                      {"backend", o.backend},
                      {"repeats", o.repeats},
                      {"folds", o.folds.empty() ? std::vector<int>{0, 1, 2, 3} : o.folds}};

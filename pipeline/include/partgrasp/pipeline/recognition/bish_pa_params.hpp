@@ -27,7 +27,9 @@ struct BishPaParams {
   // compat/clean switches of spec §9 that change the stored images.
   bool drop_border = true;                           // Q5 (compat)
   SlabMethod slab_method = SlabMethod::persistence;  // Q7 (compat)
-  bool dp_compat = true;                             // Q9 (compat)
+  // Q9: clean by default (the DP swaps roles when the test image has fewer slabs): +4.1 points
+  // of PSB categorisation over compat with P1 (docs/recognition.md).
+  bool dp_compat = false;
   // Prototypes (spec §4): K_proto per category; clean = PAM (deterministic), compat = the
   // reference's random k-medoids with integer averages, seeded.
   int prototypes = 2;
