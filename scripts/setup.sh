@@ -13,6 +13,7 @@ packages=(
   libmaxflow-dev
   # bindings and tests
   nlohmann-json3-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
+  pybind11-dev python3-dev python3-numpy python3-pytest
 )
 
 if [ "$(id -u)" -eq 0 ]; then
