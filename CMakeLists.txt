@@ -18,6 +18,8 @@ option(PARTGRASP_NATIVE "Tune for this machine (-march=native). Off: Debian's PC
 set(PARTGRASP_SANITIZE "" CACHE STRING "Comma-separated sanitizers, e.g. address,undefined or thread")
 
 include(cmake/partgrasp_options.cmake)
+# Install layout (bin, lib, include) for the layers' install() rules and the package below.
+include(GNUInstallDirs)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(TBB REQUIRED)
@@ -39,6 +41,25 @@ add_subdirectory(kernels)
 add_subdirectory(engine)
 add_subdirectory(pipeline)
 add_subdirectory(bindings)
+
+# The installed CMake package: find_package(partgrasp) gives partgrasp::kernels, ::engine and
+# ::pipeline. The libraries are static, so their private dependencies are in the exported link
+# interface as $<LINK_ONLY:...>; partgraspConfig.cmake finds them again. partgrasp_flags is
+# exported too (as partgrasp::flags): through LINK_ONLY a consumer gets only its link options,
+# which a sanitizer build needs.
+set_target_properties(partgrasp_flags PROPERTIES EXPORT_NAME flags)
+install(TARGETS partgrasp_flags EXPORT partgraspTargets)
+set(PARTGRASP_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/partgrasp)
+install(EXPORT partgraspTargets NAMESPACE partgrasp:: DESTINATION ${PARTGRASP_INSTALL_CMAKEDIR})
+include(CMakePackageConfigHelpers)
+configure_package_config_file(cmake/partgraspConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/partgraspConfig.cmake
+  INSTALL_DESTINATION ${PARTGRASP_INSTALL_CMAKEDIR})
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/partgraspConfigVersion.cmake
+  COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/partgraspConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/partgraspConfigVersion.cmake
+        DESTINATION ${PARTGRASP_INSTALL_CMAKEDIR})
 
 if(PARTGRASP_BUILD_TESTS)
   enable_testing()

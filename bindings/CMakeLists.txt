@@ -1,1 +1,5 @@
 add_subdirectory(cli)
+option(PARTGRASP_BUILD_PYTHON "Build the pybind11 Python module partgrasp" ON)
+if(PARTGRASP_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()

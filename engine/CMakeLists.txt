@@ -9,7 +9,8 @@ add_library(partgrasp_engine ${engine_sources})
 add_library(partgrasp::engine ALIAS partgrasp_engine)
 set_target_properties(partgrasp_engine PROPERTIES EXPORT_NAME engine OUTPUT_NAME partgrasp_engine)
 target_include_directories(partgrasp_engine PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 # Eigen is in public headers (poses); PCL, Embree, OpenCV, EGL stay private to .cpp files.
 target_link_libraries(partgrasp_engine
   PUBLIC partgrasp::kernels Eigen3::Eigen TBB::tbb
@@ -24,3 +25,7 @@ endif()
 # Lets the footprint loop vectorise: packed square roots (no errno is read) and if-converted
 # selects (no floating-point trap is enabled).
 set_source_files_properties(src/projector_cpu.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
+
+install(TARGETS partgrasp_engine EXPORT partgraspTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

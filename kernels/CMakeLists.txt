@@ -3,5 +3,10 @@ add_library(partgrasp_kernels ${kernel_sources})
 add_library(partgrasp::kernels ALIAS partgrasp_kernels)
 set_target_properties(partgrasp_kernels PROPERTIES EXPORT_NAME kernels OUTPUT_NAME partgrasp_kernels)
 target_include_directories(partgrasp_kernels PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(partgrasp_kernels PUBLIC TBB::tbb PRIVATE partgrasp_flags)
+
+install(TARGETS partgrasp_kernels EXPORT partgraspTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -3,10 +3,15 @@ add_library(partgrasp_pipeline ${pipeline_sources})
 add_library(partgrasp::pipeline ALIAS partgrasp_pipeline)
 set_target_properties(partgrasp_pipeline PROPERTIES EXPORT_NAME pipeline OUTPUT_NAME partgrasp_pipeline)
 target_include_directories(partgrasp_pipeline PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 # PCL (kd-trees), maxflow and JSON stay private to .cpp files.
 target_link_libraries(partgrasp_pipeline PUBLIC partgrasp::engine
   PRIVATE partgrasp_flags ${PCL_LIBRARIES} PkgConfig::MAXFLOW nlohmann_json::nlohmann_json)
 target_include_directories(partgrasp_pipeline SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(partgrasp_pipeline PRIVATE ${PCL_DEFINITIONS})
 target_compile_definitions(partgrasp_pipeline PRIVATE PARTGRASP_VERSION="${PROJECT_VERSION}")
+
+install(TARGETS partgrasp_pipeline EXPORT partgraspTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

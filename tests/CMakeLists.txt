@@ -58,3 +58,24 @@ add_test(NAME cli.recognition
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/recognition.cmake)
 set_tests_properties(cli.recognition PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:")
 set_tests_properties(cli.render_builtin cli.bad_input cli.recognition PROPERTIES LABELS cli)
+
+# The Python module, tested with pytest by the interpreter it was built for (Debian's, which has
+# numpy and pytest), from the build tree.
+if(TARGET partgrasp_python)
+  add_test(NAME python.pytest
+    COMMAND ${CMAKE_COMMAND} -E env
+            PYTHONPATH=$<TARGET_FILE_DIR:partgrasp_python> PYTHONDONTWRITEBYTECODE=1
+            ${PARTGRASP_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider
+            ${CMAKE_CURRENT_SOURCE_DIR}/python
+    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(python.pytest PROPERTIES LABELS python TIMEOUT 300)
+endif()
+
+# The installed package, used by a separate project (bindings/examples/segment_cloud).
+add_test(NAME cli.install_package
+  COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+          -DWORK=${CMAKE_CURRENT_BINARY_DIR}/install_package -DGENERATOR=${CMAKE_GENERATOR}
+          -DMAKE_PROGRAM=${CMAKE_MAKE_PROGRAM} -DCXX_COMPILER=${CMAKE_CXX_COMPILER}
+          -DLAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/install_package.cmake)
+set_tests_properties(cli.install_package PROPERTIES LABELS cli TIMEOUT 300)

@@ -64,40 +64,18 @@ struct QueryArgs {
   }
   CategorizeOptions categorize() const {
     CategorizeOptions o;
-    if (bish_s == "oneway")
-      o.distance = SetDistance::oneway;
-    else if (bish_s == "symmetric")
-      o.distance = SetDistance::symmetric;
-    else
-      throw InvalidInput("--bish-s '" + bish_s + "': expected oneway or symmetric");
+    o.distance = set_distance_from_string(bish_s);
     o.prune = !no_prune;
     o.all_images = all_images;
     return o;
   }
   SegmentOptions segment() const {
     SegmentOptions o;
-    if (refine == "graphcut")
-      o.refine = Refinement::graphcut;
-    else if (refine == "icm")
-      o.refine = Refinement::icm;
-    else if (refine == "none")
-      o.refine = Refinement::none;
-    else
-      throw InvalidInput("--refine '" + refine + "': expected graphcut, icm or none");
-    if (weights == "ref-clean")
-      o.weights = WeightMode::ref_clean;
-    else if (weights == "ref")
-      o.weights = WeightMode::ref;
-    else if (weights == "uniform")
-      o.weights = WeightMode::uniform;
-    else
-      throw InvalidInput("--weights '" + weights + "': expected ref-clean, ref or uniform");
-    if (transfer == "clean")
-      o.transfer.compat = false;
-    else if (transfer == "compat")
-      o.transfer.compat = true;
-    else
+    o.refine = refinement_from_string(refine);
+    o.weights = weight_mode_from_string(weights);
+    if (transfer != "clean" && transfer != "compat")
       throw InvalidInput("--transfer '" + transfer + "': expected clean or compat");
+    o.transfer.compat = transfer == "compat";
     o.graphcut.lambda = lambda;
     o.graphcut.neighbours = graph_k;
     o.prune = !no_prune;
@@ -166,10 +144,6 @@ std::vector<int> split_ints(const std::string& s, const std::string& option) {
   return out;
 }
 
-bool is_psb_folder(const fs::path& dir) {
-  return fs::exists(dir / "categories.tsv") && fs::exists(dir / "folds.tsv");
-}
-
 void write_json(const std::string& path, const nlohmann::json& j) {
   write_atomically(path, [&](std::ostream& o) { o << j.dump(2) << "\n"; });
 }
@@ -209,26 +183,10 @@ using Commands = RecognitionCommands::State;
 
 int run_dataset_build(Commands& c) {
   const BishPaParams params = c.build_params.params();
-  const fs::path from(c.from);
   const auto t0 = std::chrono::steady_clock::now();
-  std::vector<LabelledCloud> clouds;
   std::string layout;
-  if (c.from == "builtin") {
-    // The shipped training set: four variants of each built-in shape (variants 1..4, so that
-    // builtin:NAME, close to variant 0, is a query the dataset has not seen).
-    layout = "builtin";
-    std::vector<std::string> shapes = split_list(c.categories);
-    if (shapes.empty()) shapes = {"box", "mug", "sphere", "torus"};
-    clouds = builtin_clouds(shapes, 1, 4, params);
-  } else if (is_psb_folder(from)) {
-    layout = "psb";
-    clouds =
-        load_psb_clouds(from, split_list(c.categories), split_ints(c.models, "--models"), params);
-  } else {
-    layout = "labelled-folder";
-    if (!c.models.empty()) throw InvalidInput("--models applies to a PSB folder only");
-    clouds = load_labelled_folder_clouds(from, split_list(c.categories));
-  }
+  std::vector<LabelledCloud> clouds = load_training_clouds(
+      c.from, split_list(c.categories), split_ints(c.models, "--models"), params, &layout);
   const double load_s = seconds_since(t0);
   DatasetBuildReport report;
   const PartDataset ds = build_part_dataset(std::move(clouds), params, &report);
@@ -247,18 +205,7 @@ int run_dataset_info(Commands& c) {
   j["file"] = c.info_path;
   j["format_version"] = PartDataset::kFormatVersion;
   const BishPaParams& p = ds.params;
-  j["params"] = {{"set", p.name},
-                 {"image_size", p.image_size},
-                 {"dataset_slabs", p.dataset_slabs},
-                 {"test_slabs", p.test_slabs},
-                 {"views", p.views},
-                 {"centre", to_string(p.centre)},
-                 {"surfel_radius", p.surfel_radius},
-                 {"slab_method", to_string(p.slab_method)},
-                 {"drop_border", p.drop_border},
-                 {"dp_compat", p.dp_compat},
-                 {"prototypes", p.prototypes},
-                 {"prototypes_compat", p.prototypes_compat}};
+  j["params"] = nlohmann::json::parse(to_json(p));
   j["images"] = ds.images.size();
   j["categories"] = nlohmann::json::array();
   for (const DatasetCategory& cat : ds.categories) {

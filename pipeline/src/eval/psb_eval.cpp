@@ -31,16 +31,6 @@ double percentile(std::vector<double> v, double q) {
   return v[std::min(v.size() - 1, rank == 0 ? 0 : rank - 1)];
 }
 
-std::string_view to_string(SetDistance d) {
-  return d == SetDistance::oneway ? "oneway" : "symmetric";
-}
-std::string_view to_string(Refinement r) {
-  return r == Refinement::none ? "none" : r == Refinement::icm ? "icm" : "graphcut";
-}
-std::string_view to_string(WeightMode w) {
-  return w == WeightMode::uniform ? "uniform" : w == WeightMode::ref ? "ref" : "ref-clean";
-}
-
 }  // namespace
 
 PsbEvalResult evaluate_psb(const PsbEvalOptions& options) {
@@ -177,20 +167,9 @@ PsbEvalResult evaluate_psb(const PsbEvalOptions& options) {
 std::string psb_eval_json(const PsbEvalOptions& o, const PsbEvalResult& r) {
   nlohmann::json j;
   j["partgrasp_version"] = std::string(version());
-  const BishPaParams& p = o.params;
-  j["parameters"] = {{"set", p.name},
-                     {"image_size", p.image_size},
-                     {"dataset_slabs", p.dataset_slabs},
-                     {"test_slabs", p.test_slabs},
-                     {"views", p.views},
-                     {"centre", to_string(p.centre)},
-                     {"surfel_radius", p.surfel_radius},
-                     {"drop_border", p.drop_border},
-                     {"slab_method", to_string(p.slab_method)},
-                     {"dp_compat", p.dp_compat},
-                     {"prototypes", p.prototypes},
-                     {"prototypes_compat", p.prototypes_compat},
-                     {"bish_s", to_string(o.categorize.distance)},
+  j["parameters"] = nlohmann::json::parse(to_json(o.params));
+  j["parameters"].update(
+      nlohmann::json{{"bish_s", to_string(o.categorize.distance)},
                      {"weights", to_string(o.segment.weights)},
                      {"transfer_compat", o.segment.transfer.compat},
                      {"refine", to_string(o.segment.refine)},
@@ -199,7 +178,7 @@ std::string psb_eval_json(const PsbEvalOptions& o, const PsbEvalResult& r) {
                      {"all_images", o.categorize.all_images},
                      {"backend", o.backend},
                      {"repeats", o.repeats},
-                     {"folds", o.folds.empty() ? std::vector<int>{0, 1, 2, 3} : o.folds}};
+                     {"folds", o.folds.empty() ? std::vector<int>{0, 1, 2, 3} : o.folds}});
   j["categorization_accuracy"] = r.categorization_accuracy;
   j["segmentation_accuracy"] = r.segmentation_accuracy;
   j["segmentation_accuracy_mean_per_cloud"] = r.segmentation_accuracy_mean;

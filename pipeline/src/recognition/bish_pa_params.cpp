@@ -2,6 +2,8 @@
 
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "partgrasp/engine/camera.hpp"
 #include "partgrasp/engine/error.hpp"
 
@@ -54,6 +56,47 @@ void validate(const BishPaParams& p) {
   ViewFraming framing{Eigen::Vector3f::Zero(), 1.f};
   const auto views = make_views(p.views, Intrinsics::square(p.image_size), framing);
   if (views.empty()) fail("view set '" + p.views + "' is empty");
+}
+
+std::string to_json(const BishPaParams& p) {
+  const nlohmann::json j = {{"name", p.name},
+                            {"image_size", p.image_size},
+                            {"dataset_slabs", p.dataset_slabs},
+                            {"test_slabs", p.test_slabs},
+                            {"views", p.views},
+                            {"centre", to_string(p.centre)},
+                            {"surfel_radius", p.surfel_radius},
+                            {"drop_border", p.drop_border},
+                            {"slab_method", to_string(p.slab_method)},
+                            {"dp_compat", p.dp_compat},
+                            {"prototypes", p.prototypes},
+                            {"prototypes_compat", p.prototypes_compat},
+                            {"seed", p.seed}};
+  return j.dump();
+}
+
+BishPaParams bish_pa_params_from_json(std::string_view json, const std::string& what) {
+  BishPaParams p;
+  try {
+    const nlohmann::json j = nlohmann::json::parse(json);
+    p.name = j.at("name").get<std::string>();
+    p.image_size = j.at("image_size").get<int>();
+    p.dataset_slabs = j.at("dataset_slabs").get<int>();
+    p.test_slabs = j.at("test_slabs").get<int>();
+    p.views = j.at("views").get<std::string>();
+    p.centre = centre_mode_from_string(j.at("centre").get<std::string>());
+    p.surfel_radius = j.at("surfel_radius").get<float>();
+    p.drop_border = j.at("drop_border").get<bool>();
+    p.slab_method = slab_method_from_string(j.at("slab_method").get<std::string>());
+    p.dp_compat = j.at("dp_compat").get<bool>();
+    p.prototypes = j.at("prototypes").get<int>();
+    p.prototypes_compat = j.at("prototypes_compat").get<bool>();
+    p.seed = j.at("seed").get<std::uint64_t>();
+  } catch (const nlohmann::json::exception& e) {
+    throw InvalidInput(what + ": BiSH-PA parameters: " + e.what());
+  }
+  validate(p);
+  return p;
 }
 
 std::string_view to_string(SlabMethod method) {

@@ -31,6 +31,17 @@ std::int64_t reverse_sum(std::span<const SlabImage> test, std::span<const SlabIm
 
 }  // namespace
 
+std::string_view to_string(SetDistance distance) {
+  return distance == SetDistance::oneway ? "oneway" : "symmetric";
+}
+
+SetDistance set_distance_from_string(std::string_view name) {
+  if (name == "oneway") return SetDistance::oneway;
+  if (name == "symmetric") return SetDistance::symmetric;
+  throw InvalidInput("unknown set distance '" + std::string(name) +
+                     "' (expected oneway or symmetric)");
+}
+
 Categorization categorize(const PartDataset& ds, const TestViews& test,
                           const CategorizeOptions& options) {
   const auto t0 = std::chrono::steady_clock::now();

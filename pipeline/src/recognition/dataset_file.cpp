@@ -131,21 +131,8 @@ SlabSet read_slab_set(Reader& r, const std::string& element) {
 
 void save_part_dataset(const PartDataset& ds, const std::filesystem::path& path) {
   nlohmann::json meta;
-  const BishPaParams& p = ds.params;
   meta["partgrasp_version"] = std::string(version());
-  meta["params"] = {{"name", p.name},
-                    {"image_size", p.image_size},
-                    {"dataset_slabs", p.dataset_slabs},
-                    {"test_slabs", p.test_slabs},
-                    {"views", p.views},
-                    {"centre", to_string(p.centre)},
-                    {"surfel_radius", p.surfel_radius},
-                    {"drop_border", p.drop_border},
-                    {"slab_method", to_string(p.slab_method)},
-                    {"dp_compat", p.dp_compat},
-                    {"prototypes", p.prototypes},
-                    {"prototypes_compat", p.prototypes_compat},
-                    {"seed", p.seed}};
+  meta["params"] = nlohmann::json::parse(to_json(ds.params));
   meta["categories"] = nlohmann::json::array();
   for (const DatasetCategory& c : ds.categories)
     meta["categories"].push_back({{"name", c.name},
@@ -201,20 +188,7 @@ PartDataset load_part_dataset(const std::filesystem::path& path) {
   PartDataset ds;
   try {
     const nlohmann::json meta = nlohmann::json::parse(json);
-    const auto& p = meta.at("params");
-    ds.params.name = p.at("name").get<std::string>();
-    ds.params.image_size = p.at("image_size").get<int>();
-    ds.params.dataset_slabs = p.at("dataset_slabs").get<int>();
-    ds.params.test_slabs = p.at("test_slabs").get<int>();
-    ds.params.views = p.at("views").get<std::string>();
-    ds.params.centre = centre_mode_from_string(p.at("centre").get<std::string>());
-    ds.params.surfel_radius = p.at("surfel_radius").get<float>();
-    ds.params.drop_border = p.at("drop_border").get<bool>();
-    ds.params.slab_method = slab_method_from_string(p.at("slab_method").get<std::string>());
-    ds.params.dp_compat = p.at("dp_compat").get<bool>();
-    ds.params.prototypes = p.at("prototypes").get<int>();
-    ds.params.prototypes_compat = p.at("prototypes_compat").get<bool>();
-    ds.params.seed = p.at("seed").get<std::uint64_t>();
+    ds.params = bish_pa_params_from_json(meta.at("params").dump(), path.string());
     for (const auto& c : meta.at("categories"))
       ds.categories.push_back({c.at("name").get<std::string>(),
                                c.at("labels").get<std::vector<std::string>>(),

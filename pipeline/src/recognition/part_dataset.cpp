@@ -14,6 +14,7 @@
 #include "partgrasp/engine/mesh_to_surfels.hpp"
 #include "partgrasp/engine/normals.hpp"
 #include "partgrasp/engine/psb.hpp"
+#include "partgrasp/pipeline/recognition/builtin_dataset.hpp"
 #include "partgrasp/pipeline/recognition/prototypes.hpp"
 #include "partgrasp/pipeline/recognition/test_views.hpp"
 
@@ -218,6 +219,26 @@ std::vector<LabelledCloud> load_labelled_folder_clouds(const std::filesystem::pa
   }
   if (out.empty()) throw InvalidInput("labelled folder " + dir.string() + ": no clouds found");
   return out;
+}
+
+std::vector<LabelledCloud> load_training_clouds(const std::string& source,
+                                                const std::vector<std::string>& categories,
+                                                const std::vector<int>& models,
+                                                const BishPaParams& params, std::string* layout) {
+  const std::filesystem::path dir(source);
+  const bool psb = source != "builtin" && std::filesystem::exists(dir / "categories.tsv") &&
+                   std::filesystem::exists(dir / "folds.tsv");
+  if (!psb && !models.empty())
+    throw InvalidInput("model ids (" + std::to_string(models.size()) +
+                       " given) apply to a PSB folder only; " + source + " is not one");
+  if (layout) *layout = source == "builtin" ? "builtin" : psb ? "psb" : "labelled-folder";
+  if (source == "builtin") {
+    std::vector<std::string> shapes = categories;
+    if (shapes.empty()) shapes = {"box", "mug", "sphere", "torus"};
+    return builtin_clouds(shapes, 1, 4, params);
+  }
+  if (psb) return load_psb_clouds(dir, categories, models, params);
+  return load_labelled_folder_clouds(dir, categories);
 }
 
 }  // namespace partgrasp

@@ -23,6 +23,46 @@ struct Vote {
 
 }  // namespace
 
+std::string_view to_string(Refinement refinement) {
+  switch (refinement) {
+    case Refinement::none:
+      return "none";
+    case Refinement::icm:
+      return "icm";
+    case Refinement::graphcut:
+      return "graphcut";
+  }
+  return "?";
+}
+
+Refinement refinement_from_string(std::string_view name) {
+  if (name == "graphcut") return Refinement::graphcut;
+  if (name == "icm") return Refinement::icm;
+  if (name == "none") return Refinement::none;
+  throw InvalidInput("unknown refinement '" + std::string(name) +
+                     "' (expected graphcut, icm or none)");
+}
+
+std::string_view to_string(WeightMode mode) {
+  switch (mode) {
+    case WeightMode::uniform:
+      return "uniform";
+    case WeightMode::ref:
+      return "ref";
+    case WeightMode::ref_clean:
+      return "ref-clean";
+  }
+  return "?";
+}
+
+WeightMode weight_mode_from_string(std::string_view name) {
+  if (name == "ref-clean") return WeightMode::ref_clean;
+  if (name == "ref") return WeightMode::ref;
+  if (name == "uniform") return WeightMode::uniform;
+  throw InvalidInput("unknown vote weights '" + std::string(name) +
+                     "' (expected ref-clean, ref or uniform)");
+}
+
 Segmentation segment(const PartDataset& ds, int category, const SurfelCloud& cloud,
                      const TestViews& test, const SegmentOptions& options) {
   if (category < 0 || category >= int(ds.categories.size()))

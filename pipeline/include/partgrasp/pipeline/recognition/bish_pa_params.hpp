@@ -57,6 +57,12 @@ std::vector<std::string> bish_pa_param_names();
 // parses); throws InvalidInput naming the field.
 void validate(const BishPaParams& params);
 
+// The parameters as a JSON object (every field, enums by name), and back. The dataset file,
+// `dataset info` and evaluation reports all use this one form. from_json throws InvalidInput
+// naming the missing or bad field; `what` names the source in the message.
+std::string to_json(const BishPaParams& params);
+BishPaParams bish_pa_params_from_json(std::string_view json, const std::string& what);
+
 std::string_view to_string(SlabMethod method);
 SlabMethod slab_method_from_string(std::string_view name);  // throws InvalidInput
 std::string_view to_string(CentreMode mode);

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "partgrasp/kernels/image_search.hpp"
@@ -16,6 +17,10 @@ enum class SetDistance : std::uint8_t {
   oneway,     // Σ_{k∈B} min_{G′∈𝒢′_c} BiSH(G_k, G′): the reference (compat), Table II
   symmetric,  // BiSH_s of eq. (3): the min of the one-way sum and the reverse sum
 };
+
+// "oneway" / "symmetric"; from_string throws InvalidInput listing the accepted names.
+std::string_view to_string(SetDistance distance);
+SetDistance set_distance_from_string(std::string_view name);
 
 struct CategorizeOptions {
   SetDistance distance = SetDistance::oneway;

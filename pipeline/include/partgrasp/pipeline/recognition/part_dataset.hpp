@@ -87,6 +87,17 @@ std::vector<LabelledCloud> load_psb_clouds(const std::filesystem::path& psb_dir,
 std::vector<LabelledCloud> load_labelled_folder_clouds(const std::filesystem::path& dir,
                                                        const std::vector<std::string>& categories);
 
+// What `partgrasp dataset build --from SOURCE` reads: "builtin" (variants 1..4 of each built-in
+// shape, so that builtin:NAME, close to variant 0, stays unseen; `categories` picks shapes), a
+// PSB copy (a folder with categories.tsv and folds.tsv), or else a folder in the reference
+// layout. `models` (PSB ids) is only accepted for a PSB copy. `layout`, when given, receives
+// "builtin", "psb" or "labelled-folder".
+std::vector<LabelledCloud> load_training_clouds(const std::string& source,
+                                                const std::vector<std::string>& categories,
+                                                const std::vector<int>& models,
+                                                const BishPaParams& params,
+                                                std::string* layout = nullptr);
+
 // The file: magic "PGPARTDS", format version, the parameters as JSON, then the tables. Written
 // to a temporary name and renamed. load throws ParseError naming the file and the element for a
 // wrong magic, an unsupported version, truncation or an inconsistent table.

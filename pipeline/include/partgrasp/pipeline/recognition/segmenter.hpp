@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string_view>
 #include <vector>
 
 #include "partgrasp/engine/surfel_cloud.hpp"
@@ -13,6 +14,13 @@
 #include "partgrasp/pipeline/recognition/test_views.hpp"
 
 namespace partgrasp {
+
+// Option names as the CLI and Python take them; from_string throws InvalidInput listing the
+// accepted names.
+std::string_view to_string(Refinement refinement);  // "graphcut", "icm", "none"
+Refinement refinement_from_string(std::string_view name);
+std::string_view to_string(WeightMode mode);  // "ref-clean", "ref", "uniform"
+WeightMode weight_mode_from_string(std::string_view name);
 
 struct SegmentOptions {
   WeightMode weights = WeightMode::ref_clean;  // Q14
