@@ -92,6 +92,8 @@ struct ParamArgs {
   bool prototypes_compat = false;
   bool keep_border = false;
   bool dp_compat = false;
+  bool surfels_compat = false;
+  bool clip_compat = false;
 
   void add_to(CLI::App* c) {
     c->add_option("--params", set, "Parameter set of Table II: P1..P5")->capture_default_str();
@@ -100,6 +102,9 @@ struct ParamArgs {
     c->add_option("--radius", radius, "Override: mesh vertex surfel radius (0 = automatic)");
     c->add_flag("--prototypes-compat", prototypes_compat, "The reference's random k-medoids (Q12)");
     c->add_flag("--keep-border", keep_border, "Count border pixels (clean Q5)");
+    c->add_flag("--surfels-compat", surfels_compat,
+                "Re-estimate normals and enlarge radii as the reference renderer (Q3)");
+    c->add_flag("--clip-compat", clip_compat, "The reference's near 0.1 / far 5 clipping (Q4)");
     c->add_flag("--dp-compat", dp_compat,
                 "The reference's DP when the test image has fewer slabs (Q9; default: swap roles)");
   }
@@ -112,9 +117,12 @@ struct ParamArgs {
     p.prototypes_compat = prototypes_compat;
     p.drop_border = !keep_border;
     p.dp_compat = dp_compat;
+    p.surfels_compat = surfels_compat;
+    p.clip_compat = clip_compat;
     if (p.centre != named.centre || p.slab_method != named.slab_method ||
         p.surfel_radius != named.surfel_radius || p.prototypes_compat != named.prototypes_compat ||
-        p.drop_border != named.drop_border || p.dp_compat != named.dp_compat)
+        p.drop_border != named.drop_border || p.dp_compat != named.dp_compat ||
+        p.surfels_compat != named.surfels_compat || p.clip_compat != named.clip_compat)
       p.name = set + "+custom";
     validate(p);
     return p;
@@ -165,6 +173,7 @@ struct RecognitionCommands::State {
 
   ParamArgs build_params;
   std::string from, out, categories, models;
+  bool colors_compat = false;
   std::string info_path;
   bool info_json = false;
 
@@ -185,8 +194,9 @@ int run_dataset_build(Commands& c) {
   const BishPaParams params = c.build_params.params();
   const auto t0 = std::chrono::steady_clock::now();
   std::string layout;
-  std::vector<LabelledCloud> clouds = load_training_clouds(
-      c.from, split_list(c.categories), split_ints(c.models, "--models"), params, &layout);
+  std::vector<LabelledCloud> clouds =
+      load_training_clouds(c.from, split_list(c.categories), split_ints(c.models, "--models"),
+                           params, &layout, c.colors_compat);
   const double load_s = seconds_since(t0);
   DatasetBuildReport report;
   const PartDataset ds = build_part_dataset(std::move(clouds), params, &report);
@@ -394,6 +404,9 @@ void RecognitionCommands::add_to(CLI::App& app) {
   c.dataset_build->add_option("--out", c.out, "The dataset file to write")->required();
   c.dataset_build->add_option("--categories", c.categories, "Only these categories (a,b,...)");
   c.dataset_build->add_option("--models", c.models, "PSB only: only these model ids (1,2,...)");
+  c.dataset_build->add_flag(
+      "--colors-compat", c.colors_compat,
+      "Labelled folders: colours with all channels >= 250 are background (Q6)");
   c.build_params.add_to(c.dataset_build);
 
   c.dataset_info = c.dataset->add_subcommand("info", "Describe a dataset file");

@@ -1,5 +1,6 @@
 #include "partgrasp/pipeline/recognition/bish_pa_params.hpp"
 
+#include <cmath>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -52,6 +53,8 @@ void validate(const BishPaParams& p) {
          std::to_string(kMaxSlabs) + "]");
   if (p.prototypes < 1) fail("prototypes must be >= 1");
   if (!(p.surfel_radius >= 0.f)) fail("surfel_radius must be >= 0");
+  if (!(p.compat_base_radius > 0.f) || !std::isfinite(p.compat_base_radius))
+    fail("compat_base_radius must be finite and > 0");
   // The view set must parse: frame a dummy centre.
   ViewFraming framing{Eigen::Vector3f::Zero(), 1.f};
   const auto views = make_views(p.views, Intrinsics::square(p.image_size), framing);
@@ -71,7 +74,10 @@ std::string to_json(const BishPaParams& p) {
                             {"dp_compat", p.dp_compat},
                             {"prototypes", p.prototypes},
                             {"prototypes_compat", p.prototypes_compat},
-                            {"seed", p.seed}};
+                            {"seed", p.seed},
+                            {"surfels_compat", p.surfels_compat},
+                            {"compat_base_radius", p.compat_base_radius},
+                            {"clip_compat", p.clip_compat}};
   return j.dump();
 }
 
@@ -92,6 +98,9 @@ BishPaParams bish_pa_params_from_json(std::string_view json, const std::string& 
     p.prototypes = j.at("prototypes").get<int>();
     p.prototypes_compat = j.at("prototypes_compat").get<bool>();
     p.seed = j.at("seed").get<std::uint64_t>();
+    p.surfels_compat = j.value("surfels_compat", false);
+    p.compat_base_radius = j.value("compat_base_radius", 0.005f);
+    p.clip_compat = j.value("clip_compat", false);
   } catch (const nlohmann::json::exception& e) {
     throw InvalidInput(what + ": BiSH-PA parameters: " + e.what());
   }

@@ -195,13 +195,15 @@ std::vector<LabelledCloud> load_psb_clouds(const std::filesystem::path& psb_dir,
 }
 
 std::vector<LabelledCloud> load_labelled_folder_clouds(const std::filesystem::path& dir,
-                                                       const std::vector<std::string>& categories) {
+                                                       const std::vector<std::string>& categories,
+                                                       bool colors_compat) {
   std::vector<LabelledCloud> out;
   for (const LabelledCloudEntry& e : list_labelled_folder(dir)) {
     if (!categories.empty() &&
         std::find(categories.begin(), categories.end(), e.category) == categories.end())
       continue;
-    CloudFile file = load_labelled_cloud(e);
+    CloudFile file = load_labelled_cloud(
+        e, labelled_cloud_options(colors_compat ? LabelColorMode::compat : LabelColorMode::clean));
     if (!file.had_normals) estimate_normals(file.cloud);
     LabelledCloud c;
     c.category = e.category;
@@ -224,7 +226,8 @@ std::vector<LabelledCloud> load_labelled_folder_clouds(const std::filesystem::pa
 std::vector<LabelledCloud> load_training_clouds(const std::string& source,
                                                 const std::vector<std::string>& categories,
                                                 const std::vector<int>& models,
-                                                const BishPaParams& params, std::string* layout) {
+                                                const BishPaParams& params, std::string* layout,
+                                                bool colors_compat) {
   const std::filesystem::path dir(source);
   const bool psb = source != "builtin" && std::filesystem::exists(dir / "categories.tsv") &&
                    std::filesystem::exists(dir / "folds.tsv");
@@ -238,7 +241,7 @@ std::vector<LabelledCloud> load_training_clouds(const std::string& source,
     return builtin_clouds(shapes, 1, 4, params);
   }
   if (psb) return load_psb_clouds(dir, categories, models, params);
-  return load_labelled_folder_clouds(dir, categories);
+  return load_labelled_folder_clouds(dir, categories, colors_compat);
 }
 
 }  // namespace partgrasp

@@ -4,6 +4,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include "partgrasp/engine/normals.hpp"
 #include "partgrasp/engine/projector.hpp"
 #include "partgrasp/engine/view_set.hpp"
 
@@ -26,7 +27,20 @@ TestViews make_test_views(const SurfelCloud& cloud, const BishPaParams& params,
   auto t0 = std::chrono::steady_clock::now();
   out.cameras = make_param_views(cloud, params);
   const auto projector = make_projector(backend);
-  projector->project_into(cloud, out.cameras, ProjectOptions{}, out.images);
+  ProjectOptions po;
+  if (params.clip_compat) {  // Q4: the reference's vertex-shader clipping
+    po.near_clip = 0.1f;
+    po.far_clip = 5.f;
+  }
+  if (params.surfels_compat) {
+    // Q3: the reference renders re-estimated normals and 5-NN-enlarged radii (spec §1.2).
+    SurfelCloud surfels = cloud;
+    estimate_normals(surfels, NormalEstimationOptions{});
+    reference_radii(surfels, params.compat_base_radius);
+    projector->project_into(surfels, out.cameras, po, out.images);
+  } else {
+    projector->project_into(cloud, out.cameras, po, out.images);
+  }
   out.project_s = seconds_since(t0);
 
   t0 = std::chrono::steady_clock::now();

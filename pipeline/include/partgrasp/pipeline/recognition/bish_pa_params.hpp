@@ -30,6 +30,12 @@ struct BishPaParams {
   // Q9: clean by default (the DP swaps roles when the test image has fewer slabs): +4.1 points
   // of PSB categorisation over compat with P1 (docs/recognition.md).
   bool dp_compat = false;
+  // Q3 (compat): re-estimate normals (kNN 10) and enlarge radii by the reference renderer's 5-NN
+  // rule from a base of `compat_base_radius` before projecting every cloud, dataset and query.
+  bool surfels_compat = false;
+  float compat_base_radius = 0.005f;
+  // Q4 (compat): the reference's absolute clipping, camera depth < 0.1 or > 5 (model units).
+  bool clip_compat = false;
   // Prototypes (spec §4): K_proto per category; clean = PAM (deterministic), compat = the
   // reference's random k-medoids with integer averages, seeded.
   int prototypes = 2;

@@ -84,8 +84,11 @@ std::vector<LabelledCloud> load_psb_clouds(const std::filesystem::path& psb_dir,
                                            const std::vector<int>& models,
                                            const BishPaParams& params);
 // The clouds of a folder in the reference layout (DIR/<category>/<name>.pcd, RGB = label).
+// colors_compat (Q6): any colour whose channels are all >= 250 is background, as in the
+// reference; clean: only white is.
 std::vector<LabelledCloud> load_labelled_folder_clouds(const std::filesystem::path& dir,
-                                                       const std::vector<std::string>& categories);
+                                                       const std::vector<std::string>& categories,
+                                                       bool colors_compat = false);
 
 // What `partgrasp dataset build --from SOURCE` reads: "builtin" (variants 1..4 of each built-in
 // shape, so that builtin:NAME, close to variant 0, stays unseen; `categories` picks shapes), a
@@ -96,7 +99,8 @@ std::vector<LabelledCloud> load_training_clouds(const std::string& source,
                                                 const std::vector<std::string>& categories,
                                                 const std::vector<int>& models,
                                                 const BishPaParams& params,
-                                                std::string* layout = nullptr);
+                                                std::string* layout = nullptr,
+                                                bool colors_compat = false);
 
 // The file: magic "PGPARTDS", format version, the parameters as JSON, then the tables. Written
 // to a temporary name and renamed. load throws ParseError naming the file and the element for a
