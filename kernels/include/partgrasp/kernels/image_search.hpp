@@ -18,7 +18,9 @@ struct NearestImage {
 
 struct SearchStats {
   std::int64_t candidates = 0;  // bank entries considered
-  std::int64_t evaluated = 0;   // full BiSH values computed (the rest were pruned)
+  // Full BiSH values computed (the rest were pruned). With `parallel`, how soon a good best is
+  // shared between threads varies, so this count may differ between runs; the result never does.
+  std::int64_t evaluated = 0;
 };
 
 struct SearchOptions {

@@ -66,9 +66,9 @@ struct SlabImage {
   SlabSet rows, cols;
 };
 
-// Cuts `lines` into at most `target` slabs (1 <= target <= kMaxSlabs; InvalidArgument-style
-// std::invalid_argument otherwise). An image without a pair of adjacent non-empty lines has no
-// slabs (spec §2.3 step 1).
+// Cuts `lines` into at most `target` slabs (1 <= target <= kMaxSlabs; std::invalid_argument
+// otherwise). With the persistence methods an image without a pair of adjacent non-empty lines
+// has no slabs (spec §2.3 step 1); the topology method counts a single isolated line as a block.
 SlabSet make_slabs(const RunImage& lines, int target, const SlabOptions& options = {});
 
 // make_run_image() in both directions, then make_slabs().
