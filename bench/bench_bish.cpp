@@ -12,13 +12,11 @@
 
 #include <benchmark/benchmark.h>
 
-#include "partgrasp/engine/builtin_shapes.hpp"
-#include "partgrasp/engine/load_input.hpp"
-#include "partgrasp/engine/mesh_to_surfels.hpp"
 #include "partgrasp/engine/psb.hpp"
 #include "partgrasp/engine/threads.hpp"
 #include "partgrasp/kernels/image_search.hpp"
 #include "partgrasp/kernels/row_distance.hpp"
+#include "partgrasp/pipeline/recognition/builtin_dataset.hpp"
 #include "partgrasp/pipeline/recognition/categorizer.hpp"
 #include "partgrasp/pipeline/recognition/part_dataset.hpp"
 #include "partgrasp/pipeline/recognition/segmenter.hpp"
@@ -43,19 +41,7 @@ const std::vector<LabelledCloud>& clouds() {
                              {61, 62, 63,  64,  65,  101, 102, 103, 104, 105, 21,  22, 23,
                               24, 25, 381, 382, 383, 384, 385, 181, 182, 183, 184, 185},
                              p);
-    std::vector<LabelledCloud> out;
-    for (const char* shape : {"mug", "torus", "box", "sphere"})
-      for (int v = 0; v < 5; ++v) {
-        TriMesh mesh = make_builtin_shape(shape);
-        for (auto& q : mesh.vertices) q.x() *= 1.f + 0.07f * float(v);
-        LabelledCloud l;
-        l.category = shape;
-        l.name = std::to_string(v);
-        l.cloud = vertex_surfels(mesh, auto_vertex_radius(mesh));
-        for (const auto& e : mesh.label_set.entries) l.label_names.push_back(e.name);
-        out.push_back(std::move(l));
-      }
-    return out;
+    return builtin_clouds({"mug", "torus", "box", "sphere"}, 0, 5, p);
   }();
   return c;
 }

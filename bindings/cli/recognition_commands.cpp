@@ -119,11 +119,8 @@ struct ParamArgs {
     p.dp_compat = dp_compat;
     p.surfels_compat = surfels_compat;
     p.clip_compat = clip_compat;
-    if (p.centre != named.centre || p.slab_method != named.slab_method ||
-        p.surfel_radius != named.surfel_radius || p.prototypes_compat != named.prototypes_compat ||
-        p.drop_border != named.drop_border || p.dp_compat != named.dp_compat ||
-        p.surfels_compat != named.surfels_compat || p.clip_compat != named.clip_compat)
-      p.name = set + "+custom";
+    // Any override makes it a custom set (the name is still equal, so the JSON compares the rest).
+    if (to_json(p) != to_json(named)) p.name = set + "+custom";
     validate(p);
     return p;
   }
@@ -252,12 +249,31 @@ nlohmann::json scores_json(const PartDataset& ds, const Categorization& cat) {
   return s;
 }
 
-int run_categorize(Commands& c) {
+// What categorize and segment share: the dataset, the query loaded as its clouds were, and the
+// query's views.
+struct Query {
+  PartDataset ds;
+  LoadedInput in;
+  double load_s = 0;
+  TestViews views;
+};
+
+Query load_query_views(const Commands& c) {
+  Query q;
   const auto t_load = std::chrono::steady_clock::now();
-  const PartDataset ds = load_part_dataset(c.ds_path);
-  const LoadedInput in = load_query(c.input, ds.params);
-  const double load_s = seconds_since(t_load);
-  const TestViews views = make_test_views(in.cloud, ds.params, c.query.backend);
+  q.ds = load_part_dataset(c.ds_path);
+  q.in = load_query(c.input, q.ds.params);
+  q.load_s = seconds_since(t_load);
+  q.views = make_test_views(q.in.cloud, q.ds.params, c.query.backend);
+  return q;
+}
+
+int run_categorize(Commands& c) {
+  const Query q = load_query_views(c);
+  const PartDataset& ds = q.ds;
+  const LoadedInput& in = q.in;
+  const TestViews& views = q.views;
+  const double load_s = q.load_s;
   const Categorization cat = categorize(ds, views, c.query.categorize());
   const std::string& name = ds.categories[cat.category].name;
   std::cout << name << "\n";
@@ -281,11 +297,11 @@ int run_categorize(Commands& c) {
 }
 
 int run_segment(Commands& c) {
-  const auto t_load = std::chrono::steady_clock::now();
-  const PartDataset ds = load_part_dataset(c.ds_path);
-  const LoadedInput in = load_query(c.input, ds.params);
-  const double load_s = seconds_since(t_load);
-  const TestViews views = make_test_views(in.cloud, ds.params, c.query.backend);
+  const Query q = load_query_views(c);
+  const PartDataset& ds = q.ds;
+  const LoadedInput& in = q.in;
+  const TestViews& views = q.views;
+  const double load_s = q.load_s;
   nlohmann::json report = {{"partgrasp_version", std::string(version())},
                            {"command", "segment"},
                            {"input", c.input},

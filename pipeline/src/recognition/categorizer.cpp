@@ -65,8 +65,8 @@ Categorization categorize(const PartDataset& ds, const TestViews& test,
   std::vector<SearchStats> stats(std::size_t(categories) * views);
   tbb::parallel_for(0, categories * views, [&](int cv) {
     const int c = cv / views, k = cv % views;
-    const NearestImage hit = nearest_image(test.slabs[k], banks[c], search, &stats[cv]);
-    nearest[cv] = banks[c].empty() ? std::int64_t(INT_MAX) : hit.value;
+    // An empty bank gives INT_MAX (image_search.hpp), so such a category never wins.
+    nearest[cv] = nearest_image(test.slabs[k], banks[c], search, &stats[cv]).value;
   });
 
   Categorization out;

@@ -48,13 +48,6 @@ std::vector<std::int32_t> images_of(const PartDataset& ds, std::span<const std::
   return ids;
 }
 
-std::vector<const SlabImage*> bank_of(const PartDataset& ds, std::span<const std::int32_t> ids) {
-  std::vector<const SlabImage*> bank;
-  bank.reserve(ids.size());
-  for (std::int32_t id : ids) bank.push_back(&ds.images[id].slabs);
-  return bank;
-}
-
 }  // namespace
 
 int PartDataset::find_category(std::string_view name) const {
@@ -69,11 +62,17 @@ std::vector<std::int32_t> PartDataset::category_image_ids(int category) const {
 std::vector<std::int32_t> PartDataset::prototype_image_ids(int category) const {
   return images_of(*this, categories.at(category).prototypes);
 }
+std::vector<const SlabImage*> PartDataset::bank(std::span<const std::int32_t> image_ids) const {
+  std::vector<const SlabImage*> out;
+  out.reserve(image_ids.size());
+  for (std::int32_t id : image_ids) out.push_back(&images.at(id).slabs);
+  return out;
+}
 std::vector<const SlabImage*> PartDataset::category_bank(int category) const {
-  return bank_of(*this, category_image_ids(category));
+  return bank(category_image_ids(category));
 }
 std::vector<const SlabImage*> PartDataset::prototype_bank(int category) const {
-  return bank_of(*this, prototype_image_ids(category));
+  return bank(prototype_image_ids(category));
 }
 
 PartDataset build_part_dataset(std::vector<LabelledCloud> clouds, const BishPaParams& params,

@@ -72,7 +72,7 @@ Segmentation segment(const PartDataset& ds, int category, const SurfelCloud& clo
   if (labels == 0)
     throw InvalidInput("segment: category " + ds.categories[category].name + " has no part labels");
   const std::vector<std::int32_t> ids = ds.category_image_ids(category);
-  const std::vector<const SlabImage*> bank = ds.category_bank(category);
+  const std::vector<const SlabImage*> bank = ds.bank(ids);
   if (bank.empty())
     throw InvalidInput("segment: category " + ds.categories[category].name + " has no images");
 

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -55,6 +56,8 @@ struct PartDataset {
   // The image behind entry `i` of category_bank(category) / prototype_bank(category).
   std::vector<std::int32_t> category_image_ids(int category) const;
   std::vector<std::int32_t> prototype_image_ids(int category) const;
+  // Pointers to the slabs of the given images, in order (for callers that keep the ids too).
+  std::vector<const SlabImage*> bank(std::span<const std::int32_t> image_ids) const;
 };
 
 // One labelled training cloud; labels index `label_names`.
