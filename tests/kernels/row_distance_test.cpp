@@ -17,6 +17,7 @@
 #include <gtest/gtest.h>
 
 #include "partgrasp/kernels/runs.hpp"
+#include "slab_fixtures.hpp"
 #include "test_support.hpp"
 
 namespace partgrasp {
@@ -283,28 +284,6 @@ TEST(RowDistance, PropertiesAndLowerBound) {
 
 // ----- the reference's values ---------------------------------------------------------------
 
-std::vector<std::string> split(const std::string& s, char sep) {
-  std::vector<std::string> out;
-  std::string field;
-  std::istringstream in(s);
-  while (std::getline(in, field, sep)) out.push_back(field);
-  if (!s.empty() && s.back() == sep) out.emplace_back();
-  return out;
-}
-
-// "a-b,c-d,..." (empty string: no runs).
-RunList parse_runs(const std::string& text) {
-  RunList out;
-  if (text.empty()) return out;
-  for (const std::string& part : split(text, ',')) {
-    const std::size_t dash = part.find('-', 1);
-    if (dash == std::string::npos) throw std::runtime_error("bad run '" + part + "'");
-    out.push_back({std::int16_t(std::stoi(part.substr(0, dash))),
-                   std::int16_t(std::stoi(part.substr(dash + 1)))});
-  }
-  return out;
-}
-
 TEST(RowDistance, ReferenceVectors) {
   const auto dir = test::bish_vectors_dir();
   if (!dir) GTEST_SKIP() << "../shared/data/bish-vectors not present: reference vectors skipped";
@@ -316,10 +295,10 @@ TEST(RowDistance, ReferenceVectors) {
   int rows = 0, q5_rows = 0, q5_empty = 0;
   while (std::getline(in, line)) {
     if (line.empty()) continue;
-    const std::vector<std::string> f = split(line, '\t');
+    const std::vector<std::string> f = test::split_fields(line, '\t');
     ASSERT_EQ(f.size(), 7u) << line;
     const int w = std::stoi(f[2]);
-    const RunList a = parse_runs(f[3]), b = parse_runs(f[4]);
+    const RunList a = test::parse_runs(f[3]), b = test::parse_runs(f[4]);
     ASSERT_FALSE(a.empty() || b.empty()) << line;
     EXPECT_EQ(bish_row_distance(a, b, w), std::stoi(f[5])) << "dist, id " << f[0] << " " << f[1];
     EXPECT_EQ(brute_distance(expand(a), expand(b), w), std::stoi(f[5])) << "id " << f[0];

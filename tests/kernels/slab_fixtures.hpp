@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <charconv>
 #include <random>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -51,6 +52,17 @@ inline SlabSet make_slab_set(Direction direction, int lines, int length,
     set.slabs.push_back(slab);
   }
   return set;
+}
+
+// The fields of a TSV line (sep '\t') or a list (sep ','), a trailing separator giving a last
+// empty field.
+inline std::vector<std::string> split_fields(const std::string& s, char sep) {
+  std::vector<std::string> out;
+  std::string field;
+  std::istringstream in(s);
+  while (std::getline(in, field, sep)) out.push_back(field);
+  if (!s.empty() && s.back() == sep) out.emplace_back();
+  return out;
 }
 
 // "a-b,c-d,…" (inclusive intervals) to runs; "" or "-" is an empty line.

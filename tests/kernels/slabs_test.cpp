@@ -23,6 +23,7 @@
 
 #include "partgrasp/kernels/row_distance.hpp"
 #include "partgrasp/kernels/runs.hpp"
+#include "slab_fixtures.hpp"
 #include "test_support.hpp"
 
 namespace partgrasp {
@@ -63,15 +64,6 @@ std::ostream& operator<<(std::ostream& os, const Range& r) {
 std::vector<Range> ranges_of(const SlabSet& set) {
   std::vector<Range> out;
   for (const Slab& s : set.slabs) out.push_back({s.start, s.end, s.rep});
-  return out;
-}
-
-std::vector<std::string> split(const std::string& s, char sep) {
-  std::vector<std::string> out;
-  std::string field;
-  std::istringstream in(s);
-  while (std::getline(in, field, sep)) out.push_back(field);
-  if (!s.empty() && s.back() == sep) out.emplace_back();
   return out;
 }
 
@@ -133,7 +125,7 @@ Mask load_vector_mask(const std::filesystem::path& path) {
   Mask m = blank(256, int(lines.size()));
   for (int r = 0; r < m.height; ++r) {
     if (lines[std::size_t(r)].empty()) continue;
-    for (const std::string& part : split(lines[std::size_t(r)], ',')) {
+    for (const std::string& part : test::split_fields(lines[std::size_t(r)], ',')) {
       const std::size_t dash = part.find('-');
       const int a = std::stoi(part.substr(0, dash)), b = std::stoi(part.substr(dash + 1));
       for (int c = a; c <= b; ++c) m.set(r, c);
@@ -161,7 +153,7 @@ TEST(SlabsReference, PersistenceMatchesReferenceVectors) {
     ASSERT_EQ(line, "mask_id\tmask\tK\tdir\tk\tstart\tend\trep\trep_line");
     while (std::getline(in, line)) {
       if (line.empty()) continue;
-      const std::vector<std::string> f = split(line, '\t');
+      const std::vector<std::string> f = test::split_fields(line, '\t');
       ASSERT_EQ(f.size(), 9u) << line;
       auto& list = expected[{std::stoi(f[0]), std::stoi(f[2]), f[3]}];
       ASSERT_EQ(std::stoi(f[4]), int(list.size())) << "slabs.tsv out of order: " << line;
@@ -176,7 +168,7 @@ TEST(SlabsReference, PersistenceMatchesReferenceVectors) {
   int sets = 0, matching_sets = 0, slabs = 0, masks = 0;
   while (std::getline(index, line)) {
     if (line.empty()) continue;
-    const std::vector<std::string> f = split(line, '\t');
+    const std::vector<std::string> f = test::split_fields(line, '\t');
     const int id = std::stoi(f[0]);
     const std::string& name = f[1];
     const Mask mask = load_vector_mask(*dir / "masks" / (name + ".txt"));
