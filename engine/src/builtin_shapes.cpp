@@ -9,103 +9,12 @@
 #include <Eigen/Geometry>
 
 #include "partgrasp/engine/error.hpp"
+#include "partgrasp/engine/mesh_builder.hpp"
 
 namespace partgrasp {
 namespace {
 
-using Ring = std::vector<Eigen::Vector3f>;
 constexpr double kPi = std::numbers::pi;
-
-std::int32_t add_vertex(TriMesh& mesh, const Eigen::Vector3d& p) {
-  mesh.vertices.push_back(p.cast<float>());
-  return static_cast<std::int32_t>(mesh.vertices.size() - 1);
-}
-
-void add_face(TriMesh& mesh, std::int32_t a, std::int32_t b, std::int32_t c, std::int32_t label) {
-  mesh.faces.push_back({a, b, c});
-  mesh.face_labels.push_back(label);
-}
-
-// Six times the signed volume enclosed by faces [first, end): Σ a·(b × c), which for a closed
-// surface does not depend on the origin.
-double signed_volume6(const TriMesh& mesh, std::size_t first) {
-  double sum = 0.0;
-  for (std::size_t f = first; f < mesh.faces.size(); ++f) {
-    const auto& t = mesh.faces[f];
-    const Eigen::Vector3d a = mesh.vertices[t[0]].cast<double>();
-    const Eigen::Vector3d b = mesh.vertices[t[1]].cast<double>();
-    const Eigen::Vector3d c = mesh.vertices[t[2]].cast<double>();
-    sum += a.dot(b.cross(c));
-  }
-  return sum;
-}
-
-// One closed component made of rings of equal size: ring k and k+1 are joined by quads (two
-// triangles each), every ring wraps around. The ends are either closed by fans to a cap vertex
-// or, with `loop`, the last ring is joined back to the first (a torus). The winding is
-// consistent by construction; the component is flipped at the end if it came out inward.
-void add_ring_strip(TriMesh& mesh, const std::vector<Ring>& rings,
-                    std::optional<Eigen::Vector3d> start_cap,
-                    std::optional<Eigen::Vector3d> end_cap, bool loop, std::int32_t label) {
-  const std::size_t first_face = mesh.faces.size();
-  const auto K = static_cast<std::int32_t>(rings.size());
-  const auto J = static_cast<std::int32_t>(rings.front().size());
-  const auto base = static_cast<std::int32_t>(mesh.vertices.size());
-  for (const Ring& ring : rings)
-    for (const Eigen::Vector3f& p : ring) mesh.vertices.push_back(p);
-  auto at = [&](std::int32_t k, std::int32_t j) { return base + (k % K) * J + (j % J); };
-
-  for (std::int32_t k = 0; k + 1 < K + (loop ? 1 : 0); ++k)
-    for (std::int32_t j = 0; j < J; ++j) {
-      const std::int32_t a = at(k, j), b = at(k, j + 1), c = at(k + 1, j + 1), d = at(k + 1, j);
-      add_face(mesh, a, b, c, label);
-      add_face(mesh, a, c, d, label);
-    }
-  // A cap's triangles run each ring edge opposite to the quad that shares it.
-  if (start_cap) {
-    const std::int32_t s = add_vertex(mesh, *start_cap);
-    for (std::int32_t j = 0; j < J; ++j) add_face(mesh, s, at(0, j + 1), at(0, j), label);
-  }
-  if (end_cap) {
-    const std::int32_t e = add_vertex(mesh, *end_cap);
-    for (std::int32_t j = 0; j < J; ++j) add_face(mesh, e, at(K - 1, j), at(K - 1, j + 1), label);
-  }
-  if (signed_volume6(mesh, first_face) < 0.0)
-    for (std::size_t f = first_face; f < mesh.faces.size(); ++f)
-      std::swap(mesh.faces[f][1], mesh.faces[f][2]);
-}
-
-// A circle of `segments` points of radius r around the z axis at height z.
-Ring ring_around_z(double r, double z, int segments) {
-  Ring ring(segments);
-  for (int j = 0; j < segments; ++j) {
-    const double theta = 2.0 * kPi * j / segments;
-    ring[j] = Eigen::Vector3d(r * std::cos(theta), r * std::sin(theta), z).cast<float>();
-  }
-  return ring;
-}
-
-// A surface of revolution about the z axis from a profile of (r, z) points with r > 0, closed by
-// poles on the axis at both ends.
-void add_revolved(TriMesh& mesh, const std::vector<Eigen::Vector2d>& profile, double z_start,
-                  double z_end, int segments, std::int32_t label) {
-  std::vector<Ring> rings;
-  for (const Eigen::Vector2d& rz : profile)
-    rings.push_back(ring_around_z(rz.x(), rz.y(), segments));
-  add_ring_strip(mesh, rings, Eigen::Vector3d(0, 0, z_start), Eigen::Vector3d(0, 0, z_end), false,
-                 label);
-}
-
-// Relabels each face by which side of a plane its centroid lies: `positive` when
-// (centroid − point)·normal > 0, else `negative`.
-void label_by_plane(TriMesh& mesh, const Eigen::Vector3d& point, const Eigen::Vector3d& normal,
-                    std::int32_t positive, std::int32_t negative) {
-  for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
-    Eigen::Vector3d c = Eigen::Vector3d::Zero();
-    for (int k = 0; k < 3; ++k) c += mesh.vertices[mesh.faces[f][k]].cast<double>();
-    mesh.face_labels[f] = (c / 3.0 - point).dot(normal) > 0.0 ? positive : negative;
-  }
-}
 
 TriMesh make_box() {
   // 1 cm cells on a lattice; surface lattice points are shared by the sides that meet there.

@@ -2,8 +2,11 @@
 
 #include <algorithm>
 #include <cctype>
+#include <fstream>
+#include <sstream>
 #include <system_error>
 
+#include "partgrasp/engine/atomic_file.hpp"
 #include "partgrasp/engine/error.hpp"
 
 namespace partgrasp {
@@ -72,6 +75,53 @@ CloudReadOptions labelled_cloud_options(LabelColorMode mode) {
 
 CloudFile load_labelled_cloud(const LabelledCloudEntry& entry, const CloudReadOptions& options) {
   return read_cloud_file(entry.path, options);
+}
+
+LabelSet read_part_names(const fs::path& category_dir) {
+  const fs::path path = category_dir / kPartNamesFile;
+  LabelSet labels;
+  std::error_code ec;
+  if (!fs::exists(path, ec)) return labels;
+  std::ifstream in(path);
+  if (!in) throw ParseError(path.string(), 0, "cannot open the file");
+  std::string line;
+  for (std::int64_t number = 1; std::getline(in, line); ++number) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream fields(line);
+    std::string name;
+    int rgb[3] = {-1, -1, -1};
+    std::string rest;
+    if (!(fields >> name >> rgb[0] >> rgb[1] >> rgb[2]) || (fields >> rest))
+      throw ParseError(
+          path.string(), number,
+          "expected 'NAME R G B' (a part name and three integers 0..255), got '" + line + "'");
+    for (int v : rgb)
+      if (v < 0 || v > 255)
+        throw ParseError(path.string(), number,
+                         "colour channel " + std::to_string(v) + " outside 0..255");
+    if (rgb[0] == 255 && rgb[1] == 255 && rgb[2] == 255)
+      throw ParseError(path.string(), number,
+                       "part '" + name + "' is white, the colour of unlabelled points");
+    if (labels.find(name) >= 0)
+      throw ParseError(path.string(), number, "part '" + name + "' is named twice");
+    const auto r = std::uint8_t(rgb[0]), g = std::uint8_t(rgb[1]), b = std::uint8_t(rgb[2]);
+    if (labels.find_color(r, g, b) >= 0)
+      throw ParseError(path.string(), number,
+                       "part '" + name + "' has the colour of part '" +
+                           labels.entries[labels.find_color(r, g, b)].name + "'");
+    labels.add(name, r, g, b);
+  }
+  return labels;
+}
+
+void write_part_names(const fs::path& category_dir, const LabelSet& labels) {
+  write_atomically(category_dir / kPartNamesFile, [&](std::ostream& out) {
+    out << "# part names of the RGB label colours of the clouds in this folder\n";
+    for (const LabelSet::Entry& e : labels.entries)
+      out << e.name << '\t' << int(e.rgb[0]) << '\t' << int(e.rgb[1]) << '\t' << int(e.rgb[2])
+          << '\n';
+  });
 }
 
 }  // namespace partgrasp

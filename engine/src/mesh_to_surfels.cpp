@@ -12,35 +12,10 @@
 
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/engine/pcl_convert.hpp"
+#include "partgrasp/engine/random.hpp"
 
 namespace partgrasp {
 namespace {
-
-constexpr std::uint64_t kGolden = 0x9E3779B97F4A7C15ull;
-
-// splitmix64's output function (Steele, Lea, Flood 2014): a bijective 64-bit mixer.
-std::uint64_t mix64(std::uint64_t z) {
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
-
-// A splitmix64 stream of its own per sample, so sample i never depends on how the samples are
-// split between threads.
-class SampleRandom {
- public:
-  SampleRandom(std::uint64_t seed, std::uint64_t sample)
-      : state_(mix64(seed) ^ mix64(sample + kGolden)) {}
-  // Uniform in [0, 1): the top 53 bits as a double, identical on every platform (unlike
-  // std::uniform_real_distribution, whose algorithm the standard leaves open).
-  double uniform() {
-    state_ += kGolden;
-    return static_cast<double>(mix64(state_) >> 11) * 0x1.0p-53;
-  }
-
- private:
-  std::uint64_t state_;
-};
 
 Eigen::Vector3d corner(const TriMesh& mesh, std::int32_t face, int k) {
   return mesh.vertices[mesh.faces[face][k]].cast<double>();
@@ -117,7 +92,7 @@ SurfelSamples sample_surfels_with_faces(const TriMesh& mesh, std::size_t count, 
       static_cast<float>(kappa * std::sqrt(total / (std::numbers::pi * double(count))));
 
   auto draw = [&](std::size_t i) {
-    SampleRandom random(seed, i);
+    SplitMix64 random(seed, i);
     // Face with probability area / total: the first face whose cumulative area exceeds x.
     const double x = random.uniform() * total;
     auto face = static_cast<std::int32_t>(

@@ -155,4 +155,23 @@ Eigen::Vector3f centroid(const SurfelCloud& cloud) {
   return (sum / double(cloud.size())).cast<float>();
 }
 
+SurfelCloud select_surfels(const SurfelCloud& cloud, std::span<const std::uint8_t> keep) {
+  if (keep.size() != cloud.size())
+    throw InvalidInput("select_surfels: " + std::to_string(keep.size()) + " flags for " +
+                       std::to_string(cloud.size()) + " surfels");
+  SurfelCloud out;
+  out.label_set = cloud.label_set;
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    if (!keep[i]) continue;
+    for (int k = 0; k < 3; ++k) {
+      out.positions.push_back(cloud.positions[3 * i + k]);
+      out.normals.push_back(cloud.normals[3 * i + k]);
+      if (cloud.has_colors()) out.colors.push_back(cloud.colors[3 * i + k]);
+    }
+    out.radii.push_back(cloud.radii[i]);
+    if (cloud.has_labels()) out.labels.push_back(cloud.labels[i]);
+  }
+  return out;
+}
+
 }  // namespace partgrasp

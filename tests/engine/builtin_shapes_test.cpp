@@ -1,10 +1,8 @@
 #include "partgrasp/engine/builtin_shapes.hpp"
 
 #include <cmath>
-#include <map>
 #include <numbers>
 #include <string>
-#include <utility>
 #include <vector>
 
 #include <Eigen/Geometry>
@@ -12,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "partgrasp/engine/error.hpp"
+#include "partgrasp/engine/mesh_builder.hpp"
 
 namespace partgrasp {
 namespace {
@@ -63,32 +62,9 @@ TEST_P(EveryShape, IsValidAndFullyLabelled) {
 }
 
 TEST_P(EveryShape, ClosedConsistentlyWoundNoDegenerateOrIsolated) {
-  const TriMesh mesh = make_builtin_shape(GetParam());
-  std::map<std::pair<std::int32_t, std::int32_t>, int> directed;
-  std::vector<int> referenced(mesh.num_vertices(), 0);
-  for (std::size_t f = 0; f < mesh.num_faces(); ++f) {
-    const auto& t = mesh.faces[f];
-    const Eigen::Vector3d a = mesh.vertices[t[0]].cast<double>();
-    const double area = 0.5 * (mesh.vertices[t[1]].cast<double>() - a)
-                                  .cross(mesh.vertices[t[2]].cast<double>() - a)
-                                  .norm();
-    EXPECT_GT(area, 1e-8) << "face " << f;  // the smallest real faces are about 1e-6 m²
-    for (int k = 0; k < 3; ++k) {
-      ++directed[{t[k], t[(k + 1) % 3]}];
-      referenced[t[k]] = 1;
-    }
-  }
-  // Each edge is used once in each direction: exactly two faces, opposite orientation.
-  for (const auto& [edge, count] : directed) {
-    EXPECT_EQ(count, 1) << "edge " << edge.first << "->" << edge.second;
-    const auto reverse = directed.find({edge.second, edge.first});
-    ASSERT_NE(reverse, directed.end())
-        << "edge " << edge.first << "->" << edge.second << " has no opposite";
-    EXPECT_EQ(reverse->second, 1);
-  }
-  for (std::size_t v = 0; v < mesh.num_vertices(); ++v)
-    EXPECT_TRUE(referenced[v]) << "vertex " << v;
-  EXPECT_GT(signed_volume(mesh), 0.0);
+  // The smallest real faces are about 1e-6 m², so 1e-8 m² flags only slivers.
+  const MeshCheck check = check_closed_mesh(make_builtin_shape(GetParam()), 1e-8);
+  EXPECT_TRUE(check.ok()) << check.problem;
 }
 
 TEST_P(EveryShape, RestsOnTheTableCentredOnTheAxis) {

@@ -1,6 +1,7 @@
 #include "partgrasp/engine/labelled_folder.hpp"
 
 #include <filesystem>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -87,6 +88,51 @@ TEST_F(LabelledFolder, BadCloudNamesItsFile) {
   const auto entries = list_labelled_folder(dir_.path());
   EXPECT_ERROR(ParseError, load_labelled_cloud(entries[1]),
                re((dir_ / "bowl" / "b2.pcd").string()) + " line [0-9]+: ");
+}
+
+TEST(PartNames, AbsentFileGivesNoNames) {
+  TempDir dir;
+  EXPECT_TRUE(read_part_names(dir.path()).empty());
+}
+
+TEST(PartNames, WriteThenReadRoundTrips) {
+  TempDir dir;
+  LabelSet labels;
+  labels.add("body");
+  labels.add("handle", 10, 200, 30);
+  write_part_names(dir.path(), labels);
+  const LabelSet back = read_part_names(dir.path());
+  ASSERT_EQ(back.size(), 2);
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_EQ(back.entries[i].name, labels.entries[i].name);
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(back.entries[i].rgb[k], labels.entries[i].rgb[k]);
+  }
+  EXPECT_EQ(back.find_color(10, 200, 30), 1);
+}
+
+TEST(PartNames, BadLinesNameTheFileAndLine) {
+  const std::pair<const char*, const char*> cases[] = {
+      {"# parts\nbody 1 2\n", "expected 'NAME R G B'"},
+      {"body 1 2 3 4\n", "expected 'NAME R G B'"},
+      {"body 1 2 x\n", "expected 'NAME R G B'"},
+      {"body 1 2 256\n", "outside 0..255"},
+      {"body 255 255 255\n", "white"},
+      {"body 1 2 3\nbody 4 5 6\n", "named twice"},
+      {"body 1 2 3\nhandle 1 2 3\n", "has the colour of part 'body'"},
+  };
+  for (const auto& [text, expected] : cases) {
+    TempDir dir;
+    write_text(dir / "parts.tsv", text);
+    try {
+      read_part_names(dir.path());
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const ParseError& e) {
+      const std::string message = e.what();
+      EXPECT_NE(message.find(expected), std::string::npos) << message;
+      EXPECT_NE(message.find("parts.tsv"), std::string::npos) << message;
+      EXPECT_GE(e.line(), 1) << message;
+    }
+  }
 }
 
 }  // namespace

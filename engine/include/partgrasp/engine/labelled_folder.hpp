@@ -28,6 +28,19 @@ std::vector<LabelledCloudEntry> list_labelled_folder(const std::filesystem::path
 // them before use, see CloudFile::had_normals).
 CloudReadOptions labelled_cloud_options(LabelColorMode mode = LabelColorMode::clean);
 
+// Optional part names of a category folder: DIR/<category>/parts.tsv, one part per line,
+// "NAME<TAB>R<TAB>G<TAB>B" (0..255), '#' starts a comment line. The clouds' RGB label colours
+// then read as these names instead of "#rrggbb" (partgrasp synth objects writes the file).
+inline constexpr const char* kPartNamesFile = "parts.tsv";
+
+// The part names of `category_dir`, or an empty set when it has no parts.tsv. Throws ParseError
+// naming the file and line for a malformed line, a colour out of range, white (the background),
+// or a name or colour given twice.
+LabelSet read_part_names(const std::filesystem::path& category_dir);
+
+// Writes `labels` as `category_dir`/parts.tsv (atomically).
+void write_part_names(const std::filesystem::path& category_dir, const LabelSet& labels);
+
 // Reads one entry with `options` (read_cloud_file()).
 CloudFile load_labelled_cloud(const LabelledCloudEntry& entry,
                               const CloudReadOptions& options = labelled_cloud_options());

@@ -31,11 +31,11 @@ struct LoadOptions {
 
 struct LoadedInput {
   SurfelCloud cloud;
-  std::string kind;  // "mesh", "cloud" or "builtin"
+  std::string kind;  // "mesh", "cloud", "builtin" or (load_query) "synth"
   std::size_t mesh_vertices = 0, mesh_faces = 0;
   bool normals_estimated = false;
   bool radii_from_file = false;  // a cloud file with a radius field (meshes: false)
-  float surfel_radius = 0.f;  // the radius used for mesh surfels
+  float surfel_radius = 0.f;     // the radius used for mesh surfels
 };
 
 // Throws ParseError / InvalidInput from the readers (naming the file), InvalidInput for an

@@ -77,6 +77,10 @@ struct SurfelCloud {
 // empty. `what` names the cloud in the message (a file name, "scene", ...).
 void validate(const SurfelCloud& cloud, std::string_view what = "cloud");
 
+// The surfels with keep[i] != 0, in order, with all their attributes and the label set.
+// Throws InvalidInput when keep.size() != cloud.size().
+SurfelCloud select_surfels(const SurfelCloud& cloud, std::span<const std::uint8_t> keep);
+
 // Axis-aligned bounds of the positions. Throws InvalidInput on an empty cloud.
 struct Aabb {
   Eigen::Vector3f min, max;
