@@ -22,6 +22,8 @@
 #include "partgrasp/engine/view_set.hpp"
 #include "partgrasp/pipeline/version.hpp"
 #include "recognition_commands.hpp"
+#include "recognize_command.hpp"
+#include "synth_commands.hpp"
 
 namespace fs = std::filesystem;
 using namespace partgrasp;
@@ -193,6 +195,10 @@ int main(int argc, char** argv) {
   app.add_subcommand("backends", "List the projection backends and whether each runs here");
   cli::RecognitionCommands recognition;
   recognition.add_to(app);
+  cli::SynthCommands synth;
+  synth.add_to(app);
+  cli::RecognizeCommand recognize;
+  recognize.add_to(app);
 
   try {
     app.parse(argc, argv);
@@ -205,6 +211,8 @@ int main(int argc, char** argv) {
     if (render->parsed()) return run_render(ra);
     if (app.got_subcommand("backends")) return run_backends();
     if (const int rc = recognition.run(); rc >= 0) return rc;
+    if (const int rc = synth.run(); rc >= 0) return rc;
+    if (const int rc = recognize.run(); rc >= 0) return rc;
   } catch (const Unavailable& e) {
     std::cerr << "partgrasp: unavailable: " << e.what() << "\n";
     return kUnavailable;

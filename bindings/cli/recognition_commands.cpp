@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <functional>
 #include <iostream>
 #include <sstream>
 
@@ -15,116 +16,20 @@
 #include "partgrasp/engine/load_input.hpp"
 #include "partgrasp/engine/threads.hpp"
 #include "partgrasp/pipeline/eval/psb_eval.hpp"
+#include "partgrasp/pipeline/eval/synth_eval.hpp"
 #include "partgrasp/pipeline/recognition/builtin_dataset.hpp"
 #include "partgrasp/pipeline/recognition/categorizer.hpp"
 #include "partgrasp/pipeline/recognition/part_dataset.hpp"
 #include "partgrasp/pipeline/recognition/query_input.hpp"
 #include "partgrasp/pipeline/recognition/segmenter.hpp"
 #include "partgrasp/pipeline/version.hpp"
+#include "recognition_args.hpp"
 
 namespace fs = std::filesystem;
 
 namespace partgrasp::cli {
 
 namespace {
-
-// Options shared by categorize, segment and eval: every compat/clean switch of spec §9 that is
-// chosen at query time.
-struct QueryArgs {
-  std::string bish_s = "oneway";
-  std::string refine = "graphcut";
-  std::string weights = "ref-clean";
-  std::string transfer = "clean";
-  std::string backend = "cpu";
-  bool no_prune = false;
-  bool all_images = false;
-  double lambda = 4.0;
-  int graph_k = 10;
-
-  void add_to(CLI::App* c) {
-    c->add_option("--bish-s", bish_s,
-                  "Category set distance: oneway (the reference) or symmetric (eq. 3)")
-        ->capture_default_str();
-    c->add_option("--refine", refine, "Label optimisation: graphcut, icm (the reference) or none")
-        ->capture_default_str();
-    c->add_option("--weights", weights, "Vote weights: ref-clean, ref (quirk Q14) or uniform")
-        ->capture_default_str();
-    c->add_option("--transfer", transfer, "Label transfer: clean or compat (quirk Q13)")
-        ->capture_default_str();
-    c->add_option("--backend", backend, "Projection backend: cpu, embree or egl")
-        ->capture_default_str();
-    c->add_option("--lambda", lambda, "Graph cut: weight of the smoothness term (spec §6)")
-        ->capture_default_str()
-        ->check(CLI::NonNegativeNumber);
-    c->add_option("--graph-k", graph_k, "Graph cut: neighbours of the kNN graph")
-        ->capture_default_str()
-        ->check(CLI::Range(1, 100));
-    c->add_flag("--no-prune", no_prune, "Exhaustive search (no lower-bound pruning; same results)");
-    c->add_flag("--all-images", all_images, "Categorise against every image, not only prototypes");
-  }
-  CategorizeOptions categorize() const {
-    CategorizeOptions o;
-    o.distance = set_distance_from_string(bish_s);
-    o.prune = !no_prune;
-    o.all_images = all_images;
-    return o;
-  }
-  SegmentOptions segment() const {
-    SegmentOptions o;
-    o.refine = refinement_from_string(refine);
-    o.weights = weight_mode_from_string(weights);
-    if (transfer != "clean" && transfer != "compat")
-      throw InvalidInput("--transfer '" + transfer + "': expected clean or compat");
-    o.transfer.compat = transfer == "compat";
-    o.graphcut.lambda = lambda;
-    o.graphcut.neighbours = graph_k;
-    o.prune = !no_prune;
-    return o;
-  }
-};
-
-// Dataset-side parameters that may override a named set.
-struct ParamArgs {
-  std::string set = "P1";
-  std::string centre;
-  std::string slabs;
-  float radius = -1.f;
-  bool prototypes_compat = false;
-  bool keep_border = false;
-  bool dp_compat = false;
-  bool surfels_compat = false;
-  bool clip_compat = false;
-
-  void add_to(CLI::App* c) {
-    c->add_option("--params", set, "Parameter set of Table II: P1..P5")->capture_default_str();
-    c->add_option("--centre", centre, "Override: paper (centroid) or ref (box centre), quirk Q1");
-    c->add_option("--slabs", slabs, "Override: persistence, persistence-clean or topology (Q7)");
-    c->add_option("--radius", radius, "Override: mesh vertex surfel radius (0 = automatic)");
-    c->add_flag("--prototypes-compat", prototypes_compat, "The reference's random k-medoids (Q12)");
-    c->add_flag("--keep-border", keep_border, "Count border pixels (clean Q5)");
-    c->add_flag("--surfels-compat", surfels_compat,
-                "Re-estimate normals and enlarge radii as the reference renderer (Q3)");
-    c->add_flag("--clip-compat", clip_compat, "The reference's near 0.1 / far 5 clipping (Q4)");
-    c->add_flag("--dp-compat", dp_compat,
-                "The reference's DP when the test image has fewer slabs (Q9; default: swap roles)");
-  }
-  BishPaParams params() const {
-    BishPaParams p = bish_pa_params(set);
-    const BishPaParams named = p;
-    if (!centre.empty()) p.centre = centre_mode_from_string(centre);
-    if (!slabs.empty()) p.slab_method = slab_method_from_string(slabs);
-    if (radius >= 0) p.surfel_radius = radius;
-    p.prototypes_compat = prototypes_compat;
-    p.drop_border = !keep_border;
-    p.dp_compat = dp_compat;
-    p.surfels_compat = surfels_compat;
-    p.clip_compat = clip_compat;
-    // Any override makes it a custom set (the name is still equal, so the JSON compares the rest).
-    if (to_json(p) != to_json(named)) p.name = set + "+custom";
-    validate(p);
-    return p;
-  }
-};
 
 std::vector<std::string> split_list(const std::string& s) {
   std::vector<std::string> out;
@@ -167,6 +72,7 @@ struct RecognitionCommands::State {
   CLI::App* segment = nullptr;
   CLI::App* eval = nullptr;
   CLI::App* eval_psb = nullptr;
+  CLI::App* eval_synth = nullptr;
 
   ParamArgs build_params;
   std::string from, out, categories, models;
@@ -181,6 +87,8 @@ struct RecognitionCommands::State {
   QueryArgs eval_query;
   std::string eval_data, eval_json, eval_markdown, eval_categories, eval_folds;
   int repeats = 1, models_per_category = 0;
+  int train_per_category = 10, test_per_category = 10;
+  std::uint64_t synth_seed = 0;
 };
 
 namespace {
@@ -369,10 +277,48 @@ int run_segment(Commands& c) {
   return 0;
 }
 
+// A progress line on a terminal, nothing otherwise.
+std::function<void(int, int)> test_cloud_progress() {
+  if (!isatty(STDERR_FILENO)) return {};
+  return [](int done, int total) {
+    std::cerr << "\rtest clouds " << done << " / " << total << std::flush;
+    if (done == total) std::cerr << "\n";
+  };
+}
+
+// The switches every evaluation shares.
+void set_recognition_options(const Commands& c, RecognitionEvalOptions& o) {
+  o.params = c.eval_params.params();
+  o.categorize = c.eval_query.categorize();
+  o.segment = c.eval_query.segment();
+  o.backend = c.eval_query.backend;
+}
+
+void write_eval_outputs(const Commands& c, const std::string& json, const std::string& md) {
+  if (!c.eval_json.empty())
+    write_atomically(c.eval_json, [&](std::ostream& out) { out << json << "\n"; });
+  if (!c.eval_markdown.empty())
+    write_atomically(c.eval_markdown, [&](std::ostream& out) { out << md; });
+  std::cout << md;
+}
+
+int run_eval_synth(Commands& c) {
+  SynthEvalOptions o;
+  set_recognition_options(c, o);
+  o.categories = split_list(c.eval_categories);
+  o.train_per_category = c.train_per_category;
+  o.test_per_category = c.test_per_category;
+  o.seed = c.synth_seed;
+  o.progress = test_cloud_progress();
+  const RecognitionEvalResult r = evaluate_synth(o);
+  write_eval_outputs(c, synth_eval_json(o, r), synth_eval_markdown(o, r));
+  return 0;
+}
+
 int run_eval_psb(Commands& c) {
   PsbEvalOptions o;
   o.data = c.eval_data;
-  o.params = c.eval_params.params();
+  set_recognition_options(c, o);
   const std::vector<std::string> cats = split_list(c.eval_categories);
   if (cats.size() == 1 && cats[0] == "all")
     o.all_categories = true;
@@ -381,22 +327,9 @@ int run_eval_psb(Commands& c) {
   o.folds = split_ints(c.eval_folds, "--folds");
   o.repeats = c.repeats;
   o.models_per_category = c.models_per_category;
-  o.categorize = c.eval_query.categorize();
-  o.segment = c.eval_query.segment();
-  o.backend = c.eval_query.backend;
-  const bool tty = isatty(STDERR_FILENO);
-  if (tty)
-    o.progress = [](int done, int total) {
-      std::cerr << "\rtest clouds " << done << " / " << total << std::flush;
-      if (done == total) std::cerr << "\n";
-    };
+  o.progress = test_cloud_progress();
   const PsbEvalResult r = evaluate_psb(o);
-  if (!c.eval_json.empty())
-    write_atomically(c.eval_json, [&](std::ostream& out) { out << psb_eval_json(o, r) << "\n"; });
-  const std::string md = psb_eval_markdown(o, r);
-  if (!c.eval_markdown.empty())
-    write_atomically(c.eval_markdown, [&](std::ostream& out) { out << md; });
-  std::cout << md;
+  write_eval_outputs(c, psb_eval_json(o, r), psb_eval_markdown(o, r));
   return 0;
 }
 
@@ -415,7 +348,8 @@ void RecognitionCommands::add_to(CLI::App& app) {
       ->add_option(
           "--from", c.from,
           "A PSB folder (categories.tsv, folds.tsv), a folder of <category>/<name>.pcd with RGB "
-          "part labels (detected), or 'builtin' (variants of the built-in shapes)")
+          "part labels (detected), 'builtin' (variants of the built-in shapes), or synth[:N[:S]] "
+          "(N generated members of each family, seeds S..S+N-1; default 10, 0)")
       ->required();
   c.dataset_build->add_option("--out", c.out, "The dataset file to write")->required();
   c.dataset_build->add_option("--categories", c.categories, "Only these categories (a,b,...)");
@@ -432,7 +366,9 @@ void RecognitionCommands::add_to(CLI::App& app) {
   c.categorize = app.add_subcommand("categorize", "Decide which category a cloud or mesh is");
   c.categorize->add_option("--dataset", c.ds_path, "The part dataset file")->required();
   c.categorize
-      ->add_option("input", c.input, "Mesh (.off .obj .ply) or cloud (.pcd .ply), optionally .gz")
+      ->add_option("input", c.input,
+                   "Mesh (.off .obj .ply) or cloud (.pcd .ply), optionally .gz, builtin:NAME, or "
+                   "synth:CATEGORY:SEED (a generated object)")
       ->required();
   c.categorize->add_option("--json", c.json_out, "Write the result as JSON");
   c.query.add_to(c.categorize);
@@ -440,7 +376,9 @@ void RecognitionCommands::add_to(CLI::App& app) {
   c.segment = app.add_subcommand("segment", "Label every point of a cloud or mesh with its part");
   c.segment->add_option("--dataset", c.ds_path, "The part dataset file")->required();
   c.segment
-      ->add_option("input", c.input, "Mesh (.off .obj .ply) or cloud (.pcd .ply), optionally .gz")
+      ->add_option("input", c.input,
+                   "Mesh (.off .obj .ply) or cloud (.pcd .ply), optionally .gz, builtin:NAME, or "
+                   "synth:CATEGORY:SEED (a generated object)")
       ->required();
   c.segment->add_option("--category", c.category, "The category (default: categorise first)");
   c.segment->add_option("--out", c.out_dir,
@@ -467,6 +405,26 @@ void RecognitionCommands::add_to(CLI::App& app) {
                          "Use only the first N models of each category (smoke runs)");
   c.eval_params.add_to(c.eval_psb);
   c.eval_query.add_to(c.eval_psb);
+
+  c.eval_synth = c.eval->add_subcommand(
+      "synth", "Generated objects: train on some members of each family, test on others");
+  c.eval_synth->add_option("--train-per-category", c.train_per_category)
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  c.eval_synth->add_option("--test-per-category", c.test_per_category)
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  c.eval_synth
+      ->add_option("--seed", c.synth_seed,
+                   "Training seeds seed..seed+train-1, test seeds the next test-per-category")
+      ->capture_default_str();
+  c.eval_synth->add_option("--categories", c.eval_categories, "a,b,... (default: every family)");
+  c.eval_synth->add_option("--json", c.eval_json, "Write the full result as JSON");
+  c.eval_synth->add_option("--markdown", c.eval_markdown,
+                           "Write the Markdown table to this file too");
+  // eval psb and eval synth share the storage: only one runs per invocation.
+  c.eval_params.add_to(c.eval_synth);
+  c.eval_query.add_to(c.eval_synth);
 }
 
 int RecognitionCommands::run() {
@@ -476,6 +434,7 @@ int RecognitionCommands::run() {
   if (c.categorize->parsed()) return run_categorize(c);
   if (c.segment->parsed()) return run_segment(c);
   if (c.eval_psb->parsed()) return run_eval_psb(c);
+  if (c.eval_synth->parsed()) return run_eval_synth(c);
   return -1;
 }
 

@@ -24,7 +24,7 @@ TEST(PsbEval, SmokeFoldMeetsAccuracyFloors) {
   // Recount from the per-cloud results (spec §10 definitions).
   int correct = 0;
   std::int64_t points = 0, correct_points = 0;
-  for (const PsbCloudResult& c : r.clouds) {
+  for (const EvalCloudResult& c : r.clouds) {
     EXPECT_EQ(c.fold, 0);
     EXPECT_GT(c.points, 0);
     EXPECT_LE(c.correct_points, c.points);

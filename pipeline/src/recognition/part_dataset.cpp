@@ -17,6 +17,7 @@
 #include "partgrasp/pipeline/recognition/builtin_dataset.hpp"
 #include "partgrasp/pipeline/recognition/prototypes.hpp"
 #include "partgrasp/pipeline/recognition/test_views.hpp"
+#include "partgrasp/pipeline/synth/synth_dataset.hpp"
 
 namespace partgrasp {
 
@@ -197,6 +198,7 @@ std::vector<LabelledCloud> load_labelled_folder_clouds(const std::filesystem::pa
                                                        const std::vector<std::string>& categories,
                                                        bool colors_compat) {
   std::vector<LabelledCloud> out;
+  std::map<std::string, LabelSet> part_names;  // per category: parts.tsv, when present
   for (const LabelledCloudEntry& e : list_labelled_folder(dir)) {
     if (!categories.empty() &&
         std::find(categories.begin(), categories.end(), e.category) == categories.end())
@@ -208,8 +210,16 @@ std::vector<LabelledCloud> load_labelled_folder_clouds(const std::filesystem::pa
     c.category = e.category;
     c.name = e.name;
     // Colour labels: the name of a label is its colour, so clouds of one category that use the
-    // same colour for a part share the label.
+    // same colour for a part share the label; the category's parts.tsv names the colours.
+    auto names = part_names.find(e.category);
+    if (names == part_names.end())
+      names = part_names.emplace(e.category, read_part_names(dir / e.category)).first;
     for (const auto& entry : file.cloud.label_set.entries) {
+      const int named = names->second.find_color(entry.rgb[0], entry.rgb[1], entry.rgb[2]);
+      if (named >= 0) {
+        c.label_names.push_back(names->second.entries[named].name);
+        continue;
+      }
       const bool generated = entry.name.rfind("part", 0) == 0;
       char hex[8];
       std::snprintf(hex, sizeof hex, "#%02x%02x%02x", entry.rgb[0], entry.rgb[1], entry.rgb[2]);
@@ -228,12 +238,18 @@ std::vector<LabelledCloud> load_training_clouds(const std::string& source,
                                                 const BishPaParams& params, std::string* layout,
                                                 bool colors_compat) {
   const std::filesystem::path dir(source);
-  const bool psb = source != "builtin" && std::filesystem::exists(dir / "categories.tsv") &&
+  int synth_count = 0;
+  std::uint64_t synth_seed = 0;
+  const bool synth = parse_synth_source(source, synth_count, synth_seed);
+  const bool psb = source != "builtin" && !synth &&
+                   std::filesystem::exists(dir / "categories.tsv") &&
                    std::filesystem::exists(dir / "folds.tsv");
   if (!psb && !models.empty())
     throw InvalidInput("model ids (" + std::to_string(models.size()) +
                        " given) apply to a PSB folder only; " + source + " is not one");
-  if (layout) *layout = source == "builtin" ? "builtin" : psb ? "psb" : "labelled-folder";
+  if (layout)
+    *layout = source == "builtin" ? "builtin" : synth ? "synth" : psb ? "psb" : "labelled-folder";
+  if (synth) return synth_clouds(categories, synth_seed, synth_count, params);
   if (source == "builtin") {
     std::vector<std::string> shapes = categories;
     if (shapes.empty()) shapes = {"box", "mug", "sphere", "torus"};

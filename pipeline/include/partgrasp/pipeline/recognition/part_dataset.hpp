@@ -94,10 +94,11 @@ std::vector<LabelledCloud> load_labelled_folder_clouds(const std::filesystem::pa
                                                        bool colors_compat = false);
 
 // What `partgrasp dataset build --from SOURCE` reads: "builtin" (variants 1..4 of each built-in
-// shape, so that builtin:NAME, close to variant 0, stays unseen; `categories` picks shapes), a
+// shape, so that builtin:NAME, close to variant 0, stays unseen; `categories` picks shapes),
+// "synth[:N[:S]]" (generated objects, synth/synth_dataset.hpp), a
 // PSB copy (a folder with categories.tsv and folds.tsv), or else a folder in the reference
 // layout. `models` (PSB ids) is only accepted for a PSB copy. `layout`, when given, receives
-// "builtin", "psb" or "labelled-folder".
+// "builtin", "synth", "psb" or "labelled-folder".
 std::vector<LabelledCloud> load_training_clouds(const std::string& source,
                                                 const std::vector<std::string>& categories,
                                                 const std::vector<int>& models,

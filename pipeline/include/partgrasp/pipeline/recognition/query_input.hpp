@@ -10,8 +10,9 @@
 
 namespace partgrasp {
 
-// load_surfels() with the parameters' surfel radius; any labels in the input are dropped.
-// Throws as load_surfels() does.
+// load_surfels() with the parameters' surfel radius, or, for "synth:CATEGORY:SEED", that generated
+// object (synth/object_families.hpp) as vertex surfels; any labels in the input are dropped.
+// Throws as load_surfels() does, InvalidInput for a malformed synth: name or unknown category.
 LoadedInput load_query(std::string_view input, const BishPaParams& params);
 
 }  // namespace partgrasp
