@@ -4,3 +4,6 @@ target_link_libraries(bench_projection PRIVATE partgrasp::engine benchmark::benc
 add_executable(bench_bish bench_bish.cpp)
 target_link_libraries(bench_bish PRIVATE partgrasp::pipeline benchmark::benchmark partgrasp_flags)
 target_compile_definitions(bench_bish PRIVATE PARTGRASP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(bench_synth bench_synth.cpp)
+target_link_libraries(bench_synth PRIVATE partgrasp::pipeline benchmark::benchmark partgrasp_flags)

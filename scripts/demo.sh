@@ -1,15 +1,22 @@
 #!/usr/bin/env bash
 # The main job on built-in data, from a fresh Debian 12 machine: install, build, then
-#  1. render a built-in labelled mug into the paper's 40 views (out/demo/render/),
-#  2. build a BiSH-PA part dataset from variants of the built-in shapes (out/demo/shapes.pgds),
-#  3. categorise and segment an unseen mug against it (out/demo/segment/).
+#  1. generate 10 labelled members of each object family (out/demo/objects/, the reference's
+#     layout) and a picture of each family (out/demo/families/),
+#  2. build a BiSH-PA part dataset from them (out/demo/synth.pgds),
+#  3. compose a tabletop scene of 4 objects (out/demo/scene.json, scene.png),
+#  4. categorise and segment every object of the scene (out/demo/recognized/),
+#  5. segment one more unseen cup on its own (out/demo/segment/),
+#  6. render the built-in mug into the paper's 40 views (out/demo/render/).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 bash scripts/build.sh
 pg=./build/bindings/cli/partgrasp
+$pg synth objects --count 10 --seed 0 --out out/demo/objects --sheets out/demo/families
+$pg dataset build --from out/demo/objects --out out/demo/synth.pgds
+$pg dataset info out/demo/synth.pgds
+$pg synth scene --objects 4 --seed 7 --out out/demo/scene.json --preview out/demo/scene.png
+$pg recognize out/demo/scene.json --dataset out/demo/synth.pgds --out out/demo/recognized
+$pg segment --dataset out/demo/synth.pgds synth:cup:100 --out out/demo/segment
 $pg render builtin:mug --views 40 --out out/demo/render
-$pg dataset build --from builtin --out out/demo/shapes.pgds
-$pg dataset info out/demo/shapes.pgds
-$pg segment --dataset out/demo/shapes.pgds builtin:mug --out out/demo/segment
-echo "open out/demo/render/contact_sheet.png and out/demo/segment/segmented_views.png"
+echo "open out/demo/scene.png, out/demo/recognized/truth_vs_recognized.png and out/demo/families/"

@@ -22,6 +22,8 @@
 #include "partgrasp/pipeline/recognition/query_input.hpp"
 #include "partgrasp/pipeline/recognition/segmenter.hpp"
 #include "partgrasp/pipeline/recognition/test_views.hpp"
+#include "partgrasp/pipeline/synth/object_families.hpp"
+#include "partgrasp/pipeline/synth/synth_dataset.hpp"
 
 namespace py = pybind11;
 namespace fs = std::filesystem;
@@ -243,7 +245,8 @@ void bind_recognition(py::module_& m) {
   m.def("build_dataset", &build_dataset, "source"_a, "params"_a = py::none(),
         "categories"_a = std::vector<std::string>{}, "models"_a = std::vector<int>{},
         "Renders, cuts and prototypes labelled clouds into a Dataset. source: 'builtin' "
-        "(variants 1..4 of box, mug, sphere, torus), a PSB folder (has categories.tsv and "
+        "(variants 1..4 of box, mug, sphere, torus), 'synth', 'synth:N' or 'synth:N:S' (N "
+        "generated members of each family, seeds S..S+N-1), a PSB folder (has categories.tsv and "
         "folds.tsv; `models` picks model ids) or a folder DIR/<category>/<name>.pcd with RGB "
         "part labels. params: a Params (default P1). categories: only these (default all).");
 
@@ -256,7 +259,8 @@ void bind_recognition(py::module_& m) {
       },
       "path"_a, "dataset"_a,
       "Loads a query the way the dataset's clouds were made (its surfel radius rule; clouds "
-      "without radii get discs sized by the point spacing); any labels are dropped.");
+      "without radii get discs sized by the point spacing); any labels are dropped. Also "
+      "accepts 'synth:CATEGORY:SEED', a generated object.");
   m.def(
       "load_query",
       [](const fs::path& path, const BishPaParams& params) {
@@ -265,6 +269,20 @@ void bind_recognition(py::module_& m) {
         return load_query(name, params).cloud;
       },
       "path"_a, "params"_a);
+
+  m.def("synth_categories", &synth_categories, "The generated object families, sorted.");
+  m.def("synth_parts", &synth_parts, "category"_a,
+        "The part names of a family, in label order. Raises InvalidInput for an unknown one.");
+  m.def(
+      "synth_object",
+      [](const std::string& category, std::uint64_t seed) {
+        py::gil_scoped_release release;
+        return synth_cloud(category, seed).cloud;
+      },
+      "category"_a, "seed"_a,
+      "Member `seed` of a generated family as a labelled Cloud (vertex surfels, metres, z up, "
+      "on z = 0; label_names = synth_parts(category)), as `dataset build --from synth` makes "
+      "them.");
 
   m.def("categorize", &categorize_cloud, "dataset"_a, "cloud"_a, "symmetric"_a = false,
         "all_images"_a = false, "backend"_a = "cpu", "prune"_a = true,

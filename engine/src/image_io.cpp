@@ -92,7 +92,9 @@ void write_png(const std::filesystem::path& path, const RgbImage& image) {
   cv::Mat bgr;
   cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
   std::vector<std::uint8_t> bytes;
-  if (!cv::imencode(".png", bgr, bytes)) throw Error(path.string() + ": PNG encoding failed");
+  // Level 9: these are pictures for people and docs, small files matter more than a few ms.
+  if (!cv::imencode(".png", bgr, bytes, {cv::IMWRITE_PNG_COMPRESSION, 9}))
+    throw Error(path.string() + ": PNG encoding failed");
   write_file_atomically(path, {reinterpret_cast<const char*>(bytes.data()), bytes.size()});
 }
 

@@ -116,6 +116,30 @@ TEST(SynthFolder, WritesTheReferenceLayoutThatTheFolderReaderNamesByParts) {
   EXPECT_THROW(write_synth_folder(dir.path(), {{"cup"}, 0, 0, false}), InvalidInput);
 }
 
+TEST(SynthFolder, PartsFileFixesTheLabelOrderAndRefusesUnlistedColours) {
+  test::TempDir dir;
+  SynthFolderOptions o;
+  o.categories = {"fourleg"};
+  o.count = 1;
+  o.write_meshes = false;
+  write_synth_folder(dir.path(), o);
+  const std::vector<LabelledCloud> back =
+      load_labelled_folder_clouds(dir.path(), {}, /*colors_compat=*/false);
+  ASSERT_EQ(back.size(), 1u);
+  EXPECT_EQ(back[0].label_names, synth_parts("fourleg"));  // parts.tsv order, not first seen
+
+  // A parts file that lacks the tail's colour: the cloud's tail points are unknown labels.
+  LabelSet partial = make_synth_object("fourleg", 0).label_set;
+  partial.entries.pop_back();
+  write_part_names(dir / "fourleg", partial);
+  try {
+    load_labelled_folder_clouds(dir.path(), {}, false);
+    ADD_FAILURE() << "a colour missing from parts.tsv was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("fourleg_0.pcd"), std::string::npos) << e.what();
+  }
+}
+
 TEST(SynthTrainingSource, DatasetBuildReadsSynthSpecs) {
   std::string layout;
   const std::vector<LabelledCloud> clouds =

@@ -1,9 +1,7 @@
 #include "partgrasp/pipeline/synth/object_families.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <limits>
 #include <numbers>
 #include <string>
@@ -493,25 +491,6 @@ TEST(MeshBuilder, RoundedRectangle) {
   }
   EXPECT_NEAR(max_x, 0.03, 1e-12);
   EXPECT_NEAR(max_y, 0.01, 1e-12);
-}
-
-// Not an assertion: the sizes and the time to make every family, for the record.
-TEST(SynthObjectFamilies, PrintSizesAndTime) {
-  for (const std::string& category : synth_categories()) {
-    const TriMesh mesh = make_synth_object(category, 0);
-    const Box box = bounds(part_vertices(mesh));
-    std::printf("%-8s seed 0: %5zu vertices %5zu faces  box %.3f x %.3f x %.3f m\n",
-                category.c_str(), mesh.num_vertices(), mesh.num_faces(), box.size().x(),
-                box.size().y(), box.size().z());
-  }
-  const auto start = std::chrono::steady_clock::now();
-  std::size_t vertices = 0;
-  for (const std::string& category : synth_categories())
-    for (std::uint64_t seed = 0; seed < kSeeds; ++seed)
-      vertices += make_synth_object(category, seed).num_vertices();
-  const double ms =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-  std::printf("%d objects (%zu vertices) in %.1f ms\n", kSeeds * 6, vertices, ms);
 }
 
 }  // namespace

@@ -332,3 +332,37 @@ def test_concurrent_projection_from_threads(mug):
     for t in threads:
         t.join()
     np.testing.assert_array_equal(results[0], results[1])
+
+
+# --- generated objects ----------------------------------------------------------------------
+
+
+def test_synth_families_and_objects():
+    assert partgrasp.synth_categories() == ["bottle", "cup", "fourleg", "hammer", "jug", "pan"]
+    assert partgrasp.synth_parts("fourleg") == ["torso", "head", "legs", "tail"]
+    cup = partgrasp.synth_object("cup", 3)
+    assert cup.label_names == ["body", "handle"]
+    labels = cup.labels
+    assert set(np.unique(labels)) == {0, 1}
+    # Metres, upright on the table: the lowest point on z = 0, a cup 7-12 cm tall.
+    z = cup.positions[:, 2]
+    assert abs(z.min()) < 1e-6 and 0.07 <= z.max() <= 0.121
+    again = partgrasp.synth_object("cup", 3)
+    assert np.array_equal(cup.positions, again.positions)
+    assert not np.array_equal(cup.positions[:100], partgrasp.synth_object("cup", 4).positions[:100])
+    with pytest.raises(partgrasp.InvalidInput, match="teapot"):
+        partgrasp.synth_object("teapot", 0)
+
+
+def test_synth_dataset_recognises_an_unseen_member():
+    ds = partgrasp.build_dataset("synth:3", categories=["cup", "hammer"])
+    query = partgrasp.load_query("synth:hammer:50", ds)
+    assert not query.has_labels
+    name, scores = partgrasp.categorize(ds, query)
+    assert name == "hammer"
+    truth = partgrasp.synth_object("hammer", 50)
+    result = partgrasp.segment(ds, query)
+    names = result["label_names"]
+    predicted = np.array([names[l] for l in result["labels"]])
+    expected = np.array([truth.label_names[l] for l in truth.labels])
+    assert (predicted == expected).mean() > 0.9

@@ -203,24 +203,23 @@ std::vector<LabelledCloud> load_labelled_folder_clouds(const std::filesystem::pa
     if (!categories.empty() &&
         std::find(categories.begin(), categories.end(), e.category) == categories.end())
       continue;
-    CloudFile file = load_labelled_cloud(
-        e, labelled_cloud_options(colors_compat ? LabelColorMode::compat : LabelColorMode::clean));
+    // The category's parts.tsv, when present, fixes the labels: its names in its order, and a
+    // colour it does not list is an error naming the file and point.
+    auto names = part_names.find(e.category);
+    if (names == part_names.end())
+      names = part_names.emplace(e.category, read_part_names(dir / e.category)).first;
+    CloudReadOptions options =
+        labelled_cloud_options(colors_compat ? LabelColorMode::compat : LabelColorMode::clean);
+    options.label_table = names->second;
+    CloudFile file = load_labelled_cloud(e, options);
     if (!file.had_normals) estimate_normals(file.cloud);
     LabelledCloud c;
     c.category = e.category;
     c.name = e.name;
-    // Colour labels: the name of a label is its colour, so clouds of one category that use the
-    // same colour for a part share the label; the category's parts.tsv names the colours.
-    auto names = part_names.find(e.category);
-    if (names == part_names.end())
-      names = part_names.emplace(e.category, read_part_names(dir / e.category)).first;
+    // Without parts.tsv the name of a label is its colour, so clouds of one category that use
+    // the same colour for a part share the label.
     for (const auto& entry : file.cloud.label_set.entries) {
-      const int named = names->second.find_color(entry.rgb[0], entry.rgb[1], entry.rgb[2]);
-      if (named >= 0) {
-        c.label_names.push_back(names->second.entries[named].name);
-        continue;
-      }
-      const bool generated = entry.name.rfind("part", 0) == 0;
+      const bool generated = names->second.empty() && entry.name.rfind("part", 0) == 0;
       char hex[8];
       std::snprintf(hex, sizeof hex, "#%02x%02x%02x", entry.rgb[0], entry.rgb[1], entry.rgb[2]);
       c.label_names.push_back(generated ? std::string(hex) : entry.name);
