@@ -2,6 +2,7 @@
 // slabs (spec §1, §2.4). Made once per cloud; categorisation and segmentation both read it.
 #pragma once
 
+#include <span>
 #include <string_view>
 #include <vector>
 
@@ -24,6 +25,13 @@ struct TestViews {
 // cuts every view. With `dataset_slabs` the views are cut with K_S instead (a dataset cloud).
 TestViews make_test_views(const SurfelCloud& cloud, const BishPaParams& params,
                           std::string_view backend = "cpu", bool dataset_slabs = false);
+
+// The views of a partial cloud (a scanned cluster): only the view set's cameras `keep` (indices
+// into make_param_views(), increasing; the viewpoint-aware filter's B ⊂ A), projected with
+// back-face culling as the reference does for partial clouds. Throws InvalidInput for an index
+// out of range.
+TestViews make_partial_test_views(const SurfelCloud& cloud, const BishPaParams& params,
+                                  std::span<const int> keep, std::string_view backend = "cpu");
 
 // The cameras of the parameters' view set around `cloud` (spec §1.3-1.4).
 std::vector<Camera> make_param_views(const SurfelCloud& cloud, const BishPaParams& params);
