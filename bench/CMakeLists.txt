@@ -7,3 +7,6 @@ target_compile_definitions(bench_bish PRIVATE PARTGRASP_SOURCE_DIR="${PROJECT_SO
 
 add_executable(bench_synth bench_synth.cpp)
 target_link_libraries(bench_synth PRIVATE partgrasp::pipeline benchmark::benchmark partgrasp_flags)
+
+add_executable(bench_perception bench_perception.cpp)
+target_link_libraries(bench_perception PRIVATE partgrasp::pipeline benchmark::benchmark partgrasp_flags)

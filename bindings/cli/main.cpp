@@ -21,6 +21,7 @@
 #include "partgrasp/engine/threads.hpp"
 #include "partgrasp/engine/view_set.hpp"
 #include "partgrasp/pipeline/version.hpp"
+#include "perception_commands.hpp"
 #include "recognition_commands.hpp"
 #include "recognize_command.hpp"
 #include "synth_commands.hpp"
@@ -199,6 +200,8 @@ int main(int argc, char** argv) {
   synth.add_to(app);
   cli::RecognizeCommand recognize;
   recognize.add_to(app);
+  cli::PerceptionCommands perception;  // after recognition: it adds `eval scans`
+  perception.add_to(app);
 
   try {
     app.parse(argc, argv);
@@ -213,6 +216,7 @@ int main(int argc, char** argv) {
     if (const int rc = recognition.run(); rc >= 0) return rc;
     if (const int rc = synth.run(); rc >= 0) return rc;
     if (const int rc = recognize.run(); rc >= 0) return rc;
+    if (const int rc = perception.run(); rc >= 0) return rc;
   } catch (const Unavailable& e) {
     std::cerr << "partgrasp: unavailable: " << e.what() << "\n";
     return kUnavailable;
