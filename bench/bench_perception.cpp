@@ -36,8 +36,9 @@ void BM_SimulateScan(benchmark::State& state) {
 BENCHMARK(BM_SimulateScan)->Unit(benchmark::kMillisecond);
 
 void BM_Fusion(benchmark::State& state) {
+  const std::vector<DepthFrame>& frames = fixture().frames;  // made outside the timing
   for (auto _ : state) {
-    const SurfelMap map = fuse(fixture().frames);
+    const SurfelMap map = fuse(frames);
     state.counters["surfels"] = double(map.size());
   }
 }
@@ -45,9 +46,10 @@ BENCHMARK(BM_Fusion)->Unit(benchmark::kMillisecond);
 
 void BM_Octree(benchmark::State& state) {
   const PerceptionOptions o;
+  const std::vector<DepthFrame>& frames = fixture().frames;
   for (auto _ : state) {
     OccupancyMap map(o.octree);
-    map.insert(fixture().frames, o.octree_insert);
+    map.insert(frames, o.octree_insert);
     benchmark::DoNotOptimize(map.counts());
   }
 }
@@ -88,8 +90,9 @@ BENCHMARK(BM_OccluderScene)->Unit(benchmark::kMillisecond);
 // Everything perceive() does: fusion, octree, table and clusters, the filter for each cluster.
 void BM_Perceive(benchmark::State& state) {
   const BishPaParams params = bish_pa_params("P1");
+  const std::vector<DepthFrame>& frames = fixture().frames;
   for (auto _ : state) {
-    const Perception p = perceive(fixture().frames, params);
+    const Perception p = perceive(frames, params);
     state.counters["objects"] = double(p.objects.size());
   }
 }
