@@ -29,6 +29,9 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(PCL 1.13 REQUIRED COMPONENTS common io features search kdtree filters
   sample_consensus segmentation)
 find_package(octomap REQUIRED)
+find_package(fcl REQUIRED)
+find_package(ompl REQUIRED)
+find_package(urdfdom REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 # Boykov-Kolmogorov max-flow (libmaxflow-dev) for the graph-cut label optimisation; it ships

@@ -5,15 +5,7 @@ set(W ${WORK}/cli_perception)
 file(REMOVE_RECURSE ${W})
 file(MAKE_DIRECTORY ${W})
 
-function(run name expected_rc)
-  execute_process(COMMAND ${EXE} ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out
-                  ERROR_VARIABLE err)
-  if(NOT rc EQUAL expected_rc)
-    message(FATAL_ERROR "${name}: exit ${rc}, expected ${expected_rc}\nstdout: ${out}\nstderr: ${err}")
-  endif()
-  set(out "${out}" PARENT_SCOPE)
-  set(err "${err}" PARENT_SCOPE)
-endfunction()
+include(${CMAKE_CURRENT_LIST_DIR}/run_helper.cmake)
 
 run("synth scene" 0 synth scene --objects 2 --categories cup,hammer --seed 2 --out ${W}/scene.json)
 run("dataset" 0 dataset build --from synth:3 --categories cup,hammer --out ${W}/ds.pgds)

@@ -5,15 +5,7 @@ set(W ${WORK}/cli_synth)
 file(REMOVE_RECURSE ${W})
 file(MAKE_DIRECTORY ${W})
 
-function(run name expected_rc)
-  execute_process(COMMAND ${EXE} ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out
-                  ERROR_VARIABLE err)
-  if(NOT rc EQUAL expected_rc)
-    message(FATAL_ERROR "${name}: exit ${rc}, expected ${expected_rc}\nstdout: ${out}\nstderr: ${err}")
-  endif()
-  set(out "${out}" PARENT_SCOPE)
-  set(err "${err}" PARENT_SCOPE)
-endfunction()
+include(${CMAKE_CURRENT_LIST_DIR}/run_helper.cmake)
 
 run("synth objects" 0 synth objects --category cup,hammer --count 3 --seed 0 --out ${W}/objects)
 foreach(f cup/cup_0.pcd cup/cup_2.ply cup/parts.tsv hammer/hammer_1.pcd)
