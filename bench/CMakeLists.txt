@@ -10,3 +10,9 @@ target_link_libraries(bench_synth PRIVATE partgrasp::pipeline benchmark::benchma
 
 add_executable(bench_perception bench_perception.cpp)
 target_link_libraries(bench_perception PRIVATE partgrasp::pipeline benchmark::benchmark partgrasp_flags)
+
+add_executable(bench_motion bench_motion.cpp)
+target_link_libraries(bench_motion PRIVATE partgrasp::pipeline benchmark::benchmark partgrasp_flags)
+
+add_executable(bench_grasp bench_grasp.cpp)
+target_link_libraries(bench_grasp PRIVATE partgrasp::pipeline benchmark::benchmark partgrasp_flags)

@@ -1,0 +1,204 @@
+// Motion planning on a perceived tabletop (paper.md §III step 6): the built-in UR5 beside the
+// table of a generated two-object scene, the world made as the pipeline makes it (table box, the
+// octree Ω with occupied and unknown voxels over the table, cleared near the objects, each
+// cluster T_i as surfel hexagons). Measures collision checks per second at random joint values
+// and RRTConnect planning time from a home pose to pre-grasp poses above the objects.
+// `build/bench/bench_motion` (seed, robot and counts are printed as counters).
+#include <algorithm>
+#include <chrono>
+#include <numbers>
+
+#include <benchmark/benchmark.h>
+
+#include "partgrasp/engine/random.hpp"
+#include "partgrasp/pipeline/motion/collision_world.hpp"
+#include "partgrasp/pipeline/motion/kinematics.hpp"
+#include "partgrasp/pipeline/motion/motion_planner.hpp"
+#include "partgrasp/pipeline/motion/trajectory.hpp"
+#include "partgrasp/pipeline/motion/urdf_robot.hpp"
+#include "partgrasp/pipeline/perception/perceive.hpp"
+#include "partgrasp/pipeline/recognition/bish_pa_params.hpp"
+#include "partgrasp/pipeline/scan/scan_simulator.hpp"
+#include "partgrasp/pipeline/synth/scene_composer.hpp"
+
+namespace {
+
+using namespace partgrasp;
+
+constexpr std::uint64_t kSceneSeed = 1;
+
+Eigen::Isometry3d translation(double x, double y, double z) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.translation() = Eigen::Vector3d(x, y, z);
+  return X;
+}
+
+// The tool pointing straight down (approach −z_W), jaws closing along x_W, origin at p_W.
+Eigen::Isometry3d top_down(const Eigen::Vector3d& p_W) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear().col(0) = Eigen::Vector3d::UnitX();
+  X.linear().col(2) = -Eigen::Vector3d::UnitZ();
+  X.linear().col(1) = X.linear().col(2).cross(X.linear().col(0));
+  X.translation() = p_W;
+  return X;
+}
+
+struct Fixture {
+  Scene scene;
+  CollisionWorld world;
+  RobotModel robot;
+  Eigen::Isometry3d X_WB;
+  std::vector<double> home;
+  std::vector<std::vector<std::vector<double>>> goal_sets;  // per pre-grasp pose: its IK solutions
+  std::size_t octree_voxels = 0, surfels = 0;
+
+  Fixture() {
+    ComposeOptions o;
+    o.object_count = 2;
+    o.seed = kSceneSeed;
+    scene = compose_scene(o);
+    const std::vector<DepthFrame> frames = simulate_scene_scan(scene, ".");
+    PerceptionOptions po;
+    po.viewpoint_filter = false;
+    Perception p = perceive(frames, bish_pa_params("P1"), po);
+
+    const double h = scene.table.height;
+    const Eigen::Vector2d half = 0.5 * scene.table.size;
+    world.add_box(
+        translation(0, 0, h - 0.5 * scene.table.thickness),
+        Eigen::Vector3d(scene.table.size.x(), scene.table.size.y(), scene.table.thickness),
+        "table");
+    OccupancyMap& octree = *p.octree;
+    for (const PerceivedObject& object : p.objects) octree.clear_near(object.cloud);
+    // Ω over the table top, up to 40 cm: everything a grasp approach sweeps through.
+    const WorldBox box{Eigen::Vector3f(float(-half.x()), float(-half.y()), float(h) + 0.005f),
+                       Eigen::Vector3f(float(half.x()), float(half.y()), float(h) + 0.4f)};
+    octree_voxels = world.add_octree(octree, box);
+    for (std::size_t i = 0; i < p.objects.size(); ++i)
+      world.add_surfels(p.objects[i].cloud, int(i));
+    surfels = world.surfel_count();
+
+    robot = load_builtin_robot("ur5");
+    X_WB = translation(0, -half.y() - 0.15, h);  // beside the table's long edge
+    world.set_robot(robot, X_WB);
+
+    // Home: the tool 45 cm above the table centre, first collision-free IK solution.
+    for (const auto& q : solve_ik(robot, top_down({0, 0, h + 0.45}), X_WB))
+      if (!world.in_collision(q)) {
+        home = q;
+        break;
+      }
+    // Pre-grasp poses: 12 cm above each object's centroid and ±5 cm beside it.
+    for (const PerceivedObject& object : p.objects) {
+      const Eigen::Vector3d c = centroid(object.cloud).cast<double>();
+      const double top = bounds(object.cloud).max.z();
+      for (const double dx : {-0.05, 0.0, 0.05}) {
+        std::vector<std::vector<double>> goals;
+        for (const auto& q : solve_ik(robot, top_down({c.x() + dx, c.y(), top + 0.12}), X_WB))
+          if (!world.in_collision(q)) goals.push_back(q);
+        if (!goals.empty()) goal_sets.push_back(std::move(goals));
+      }
+    }
+  }
+};
+const Fixture& fixture() {
+  static const Fixture f;
+  return f;
+}
+
+void BM_CollisionCheck(benchmark::State& state) {
+  const Fixture& f = fixture();
+  SplitMix64 rng(7);
+  std::vector<std::vector<double>> qs(1024, std::vector<double>(std::size_t(f.robot.dof())));
+  for (auto& q : qs)
+    for (int j = 0; j < f.robot.dof(); ++j)
+      q[j] = rng.uniform(f.robot.joints[j].lower, f.robot.joints[j].upper);
+  std::size_t i = 0, colliding = 0, checks = 0;
+  for (auto _ : state) {
+    colliding += f.world.in_collision(qs[i++ % qs.size()]);
+    ++checks;
+  }
+  state.counters["checks_per_s"] = benchmark::Counter(double(checks), benchmark::Counter::kIsRate);
+  state.counters["colliding_fraction"] = double(colliding) / double(checks);
+  state.counters["octree_voxels"] = double(f.octree_voxels);
+  state.counters["surfels"] = double(f.surfels);
+}
+BENCHMARK(BM_CollisionCheck)->Unit(benchmark::kMicrosecond);
+
+// Checks along a planned-like motion (small steps from home): the planner's typical query.
+void BM_CollisionCheckNearHome(benchmark::State& state) {
+  const Fixture& f = fixture();
+  if (f.home.empty()) {
+    state.SkipWithError("no collision-free home configuration");
+    return;
+  }
+  SplitMix64 rng(9);
+  std::vector<std::vector<double>> qs(1024, f.home);
+  for (auto& q : qs)
+    for (double& v : q) v += rng.uniform(-0.3, 0.3);
+  std::size_t i = 0, colliding = 0, checks = 0;
+  for (auto _ : state) {
+    colliding += f.world.in_collision(qs[i++ % qs.size()]);
+    ++checks;
+  }
+  state.counters["checks_per_s"] = benchmark::Counter(double(checks), benchmark::Counter::kIsRate);
+  state.counters["colliding_fraction"] = double(colliding) / double(checks);
+}
+BENCHMARK(BM_CollisionCheckNearHome)->Unit(benchmark::kMicrosecond);
+
+// Home to each pre-grasp pose (all its IK solutions as goals), seeds 1..; median and failures.
+void BM_PlanToPreGrasp(benchmark::State& state) {
+  const Fixture& f = fixture();
+  if (f.home.empty() || f.goal_sets.empty()) {
+    state.SkipWithError("no home or no reachable pre-grasp pose");
+    return;
+  }
+  std::vector<double> seconds;
+  std::size_t failures = 0, waypoints = 0, checks = 0, call = 0;
+  for (auto _ : state) {
+    PlannerOptions o;
+    o.seed = std::uint32_t(1 + call);
+    const PlanResult r = plan_motion(f.world, f.home, f.goal_sets[call % f.goal_sets.size()], o);
+    ++call;
+    seconds.push_back(r.planning_seconds);
+    checks += r.collision_checks;
+    if (r.solved())
+      waypoints += r.path.waypoints.size();
+    else
+      ++failures;
+  }
+  std::sort(seconds.begin(), seconds.end());
+  state.counters["median_ms"] = 1e3 * seconds[seconds.size() / 2];
+  state.counters["max_ms"] = 1e3 * seconds.back();
+  state.counters["failures"] = double(failures);
+  state.counters["plans"] = double(call);
+  state.counters["goal_poses"] = double(f.goal_sets.size());
+  state.counters["mean_waypoints"] =
+      double(waypoints) / double(std::max<std::size_t>(1, call - failures));
+  state.counters["mean_checks"] = double(checks) / double(call);
+}
+BENCHMARK(BM_PlanToPreGrasp)->Unit(benchmark::kMillisecond)->Iterations(30);
+
+void BM_TimeParameterize(benchmark::State& state) {
+  const Fixture& f = fixture();
+  if (f.home.empty() || f.goal_sets.empty()) {
+    state.SkipWithError("no home or no reachable pre-grasp pose");
+    return;
+  }
+  const PlanResult r = plan_motion(f.world, f.home, f.goal_sets.front());
+  if (!r.solved()) {
+    state.SkipWithError(r.reason.c_str());
+    return;
+  }
+  const JointLimits limits = joint_limits(f.robot);
+  for (auto _ : state) {
+    const TimedTrajectory t = time_parameterize(r.path.waypoints, limits);
+    state.counters["duration_s"] = t.duration();
+    state.counters["samples"] = double(t.size());
+  }
+}
+BENCHMARK(BM_TimeParameterize)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();

@@ -1,0 +1,139 @@
+#include "partgrasp/pipeline/execution/executor.hpp"
+
+#include <algorithm>
+#include <cstdio>
+
+#include "partgrasp/engine/error.hpp"
+#include "partgrasp/pipeline/motion/kinematics.hpp"
+
+namespace partgrasp {
+
+namespace {
+
+std::string seconds_text(double t) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.2f", t);
+  return buf;
+}
+
+}  // namespace
+
+SimulatedExecutor::SimulatedExecutor(const CollisionWorld& world, std::vector<TruthObject> truth,
+                                     ParallelJawGripper gripper, SimulatedExecutorOptions options)
+    : world_(world), truth_(std::move(truth)), gripper_(gripper), options_(options) {
+  if (!world_.has_robot()) throw InvalidInput("SimulatedExecutor: the world has no robot");
+  gripper_.validate();
+  if (!(options_.max_joint_step > 0) || options_.approach_segments < 0 ||
+      !(options_.touch_margin >= 0))
+    throw InvalidInput(
+        "SimulatedExecutor: max_joint_step must be > 0, approach_segments >= 0, "
+        "touch_margin >= 0");
+}
+
+ExecutionResult SimulatedExecutor::execute(const TimedTrajectory& trajectory, const GraspTask& task,
+                                           int target_object) {
+  validate(trajectory);
+  if (trajectory.size() == 0) throw InvalidInput("SimulatedExecutor: empty trajectory");
+  ExecutionResult result;
+
+  // 1. The motion: every sample-to-sample segment re-checked finely. The final approach (after
+  //    the waypoint `approach_segments` from the end) may let the fingers touch the target.
+  double approach_start = trajectory.times.back() + 1.0;  // none
+  const auto& wt = trajectory.waypoint_times;
+  if (options_.approach_segments > 0 && int(wt.size()) > options_.approach_segments)
+    approach_start = wt[wt.size() - 1 - options_.approach_segments];
+  std::vector<std::vector<double>> moving, approach;
+  for (std::size_t k = 0; k < trajectory.size(); ++k) {
+    if (trajectory.times[k] <= approach_start) moving.push_back(trajectory.positions[k]);
+    if (trajectory.times[k] >= approach_start) approach.push_back(trajectory.positions[k]);
+  }
+  auto first_time = [&](const std::vector<std::vector<double>>& part, std::size_t segment) {
+    const auto it =
+        std::find(trajectory.positions.begin(), trajectory.positions.end(), part[segment]);
+    return trajectory.times[std::size_t(it - trajectory.positions.begin())];
+  };
+  if (moving.size() == 1) moving.push_back(moving.front());
+  if (auto hit = check_path(world_, moving, options_.max_joint_step)) {
+    result.failure_cause = "collision";
+    result.collision_time_s = first_time(moving, hit->segment);
+    result.detail =
+        hit->contact.description + " at t = " + seconds_text(result.collision_time_s) + " s";
+    return result;
+  }
+  if (approach.size() >= 2) {
+    CollisionFilter filter;
+    filter.fingers_may_touch_object = target_object;
+    if (auto hit = check_path(world_, approach, options_.max_joint_step, filter)) {
+      result.failure_cause = "collision";
+      result.collision_time_s = first_time(approach, hit->segment);
+      result.detail = hit->contact.description +
+                      " during the final approach at t = " + seconds_text(result.collision_time_s) +
+                      " s";
+      return result;
+    }
+  }
+
+  // 2. Close the gripper at the final pose: what lies between the fingers, and what they touch.
+  const Eigen::Isometry3d X_WG =
+      tool_pose(world_.robot(), trajectory.positions.back(), world_.robot_base()) * options_.X_TG;
+  const Eigen::Isometry3d X_GW = X_WG.inverse();
+  const HandBoxes hand = gripper_.boxes(gripper_.max_aperture);
+  const double m = options_.touch_margin;
+  std::vector<int> between(truth_.size(), 0), part_points(truth_.size(), 0);
+  for (std::size_t o = 0; o < truth_.size(); ++o) {
+    const SurfelCloud& cloud = truth_[o].cloud;
+    const int part = cloud.label_set.find(task.part);
+    for (std::size_t j = 0; j < cloud.size(); ++j) {
+      const Eigen::Vector3d p_G = X_GW * cloud.position(j).cast<double>();
+      const bool touched = hand.closing.contains(p_G, m) || hand.fingers[0].contains(p_G, m) ||
+                           hand.fingers[1].contains(p_G, m);
+      if (!touched) continue;
+      ++between[o];
+      if (part >= 0 && cloud.has_labels() && cloud.labels[j] == part) ++part_points[o];
+    }
+  }
+  const auto best = std::max_element(between.begin(), between.end());
+  if (best == between.end() || *best == 0) {
+    result.failure_cause = "empty grasp";
+    result.detail = "nothing between the fingers when they close";
+    return result;
+  }
+  const int o = int(best - between.begin());
+  result.grasped_object = o;
+  result.object_points_touched = between[o];
+  result.part_points_touched = part_points[o];
+  if (truth_[o].category != task.category) {
+    result.failure_cause = "wrong object";
+    result.detail = "the gripper closes on a " + truth_[o].category + ", not a " + task.category;
+    return result;
+  }
+  if (part_points[o] == 0) {
+    result.failure_cause = "wrong part";
+    result.detail =
+        "the gripper closes on the " + task.category + " but touches no point of its " + task.part;
+    return result;
+  }
+  result.success = true;
+  result.detail = "grasped the " + task.category + " by its " + task.part + " (" +
+                  std::to_string(part_points[o]) + " of " + std::to_string(between[o]) +
+                  " touched points on the part)";
+  return result;
+}
+
+TrajectoryFileExecutor::TrajectoryFileExecutor(std::filesystem::path stem)
+    : stem_(std::move(stem)) {}
+
+ExecutionResult TrajectoryFileExecutor::execute(const TimedTrajectory& trajectory,
+                                                const GraspTask& task, int /*target_object*/) {
+  ExecutionResult result;
+  const std::filesystem::path json = stem_.string() + ".json", csv = stem_.string() + ".csv";
+  write_trajectory_json(trajectory, json);
+  write_trajectory_csv(trajectory, csv);
+  result.files = {json, csv};
+  result.success = true;
+  result.detail = "wrote the trajectory for grasping the " + task.category + " by its " +
+                  task.part + " to " + json.string() + " and " + csv.string();
+  return result;
+}
+
+}  // namespace partgrasp
