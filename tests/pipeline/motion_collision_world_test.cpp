@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include "motion_fixtures.hpp"
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/engine/random.hpp"
 #include "partgrasp/pipeline/perception/occupancy_map.hpp"
@@ -14,37 +15,9 @@
 namespace partgrasp {
 namespace {
 
-Eigen::Isometry3d translation(double x, double y, double z) {
-  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  X.translation() = Eigen::Vector3d(x, y, z);
-  return X;
-}
-
-// A robot of `n` box links along x (length `length`, square section `width`), every joint about
-// z at the end of the previous link; links[0] is an empty base. Adjacent links are allowed.
-RobotModel planar_arm(int n, double length, double width) {
-  RobotModel robot;
-  robot.name = "planar" + std::to_string(n);
-  robot.links.push_back({"base", {}});
-  for (int i = 0; i < n; ++i) {
-    RobotJoint j;
-    j.name = "joint" + std::to_string(i + 1);
-    j.X_PJ = translation(i == 0 ? 0.0 : length, 0, 0);
-    j.lower = -std::numbers::pi;
-    j.upper = std::numbers::pi;
-    j.max_velocity = 1;
-    j.max_acceleration = 2;
-    robot.joints.push_back(j);
-    CollisionShape box;
-    box.kind = CollisionShape::Kind::box;
-    box.size = Eigen::Vector3d(length, width, width);
-    box.X_LS = translation(length / 2, 0, 0);
-    robot.links.push_back({"link" + std::to_string(i + 1), {box}});
-  }
-  robot.X_LT = translation(length, 0, 0);
-  for (int i = 0; i < n; ++i) robot.allowed_collisions.push_back({i, i + 1});
-  return robot;
-}
+using test::planar_arm;
+using test::top_down;
+using test::translation;
 
 // One link: a box of `size` centred at the joint origin (the robot's pose comes from X_WB).
 RobotModel one_box_robot(const Eigen::Vector3d& size) {

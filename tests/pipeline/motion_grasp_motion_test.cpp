@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include "motion_fixtures.hpp"
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/engine/mesh_to_surfels.hpp"
 #include "partgrasp/pipeline/execution/executor.hpp"
@@ -14,14 +15,9 @@
 namespace partgrasp {
 namespace {
 
-Eigen::Isometry3d top_down(const Eigen::Vector3d& p_W) {
-  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  X.linear().col(0) = Eigen::Vector3d::UnitX();
-  X.linear().col(2) = -Eigen::Vector3d::UnitZ();
-  X.linear().col(1) = X.linear().col(2).cross(X.linear().col(0));
-  X.translation() = p_W;
-  return X;
-}
+using test::planar_arm;
+using test::top_down;
+using test::translation;
 
 SurfelCloud concat(const std::vector<const SurfelCloud*>& parts) {
   SurfelCloud out;
