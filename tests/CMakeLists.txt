@@ -63,8 +63,11 @@ add_test(NAME cli.synth
 add_test(NAME cli.perception
   COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:partgrasp> -DWORK=${CMAKE_CURRENT_BINARY_DIR}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/perception.cmake)
+add_test(NAME cli.robot
+  COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:partgrasp> -DWORK=${CMAKE_CURRENT_BINARY_DIR}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/robot.cmake)
 set_tests_properties(cli.render_builtin cli.bad_input cli.recognition cli.synth cli.perception
-  PROPERTIES LABELS cli)
+  cli.robot PROPERTIES LABELS cli)
 
 # The Python module, tested with pytest by the interpreter it was built for (Debian's, which has
 # numpy and pytest), from the build tree.

@@ -24,6 +24,7 @@
 #include "perception_commands.hpp"
 #include "recognition_commands.hpp"
 #include "recognize_command.hpp"
+#include "robot_command.hpp"
 #include "synth_commands.hpp"
 
 namespace fs = std::filesystem;
@@ -202,6 +203,8 @@ int main(int argc, char** argv) {
   recognize.add_to(app);
   cli::PerceptionCommands perception;  // after recognition: it adds `eval scans`
   perception.add_to(app);
+  cli::RobotCommand robot;
+  robot.add_to(app);
 
   try {
     app.parse(argc, argv);
@@ -217,6 +220,7 @@ int main(int argc, char** argv) {
     if (const int rc = synth.run(); rc >= 0) return rc;
     if (const int rc = recognize.run(); rc >= 0) return rc;
     if (const int rc = perception.run(); rc >= 0) return rc;
+    if (const int rc = robot.run(); rc >= 0) return rc;
   } catch (const Unavailable& e) {
     std::cerr << "partgrasp: unavailable: " << e.what() << "\n";
     return kUnavailable;
