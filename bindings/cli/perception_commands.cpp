@@ -13,6 +13,7 @@
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/engine/image_io.hpp"
 #include "partgrasp/engine/projector.hpp"
+#include "partgrasp/engine/stopwatch.hpp"
 #include "partgrasp/pipeline/eval/scan_eval.hpp"
 #include "partgrasp/pipeline/perception/perceive.hpp"
 #include "partgrasp/pipeline/recognition/categorizer.hpp"
@@ -52,10 +53,6 @@ struct PerceptionCommands::State {
 };
 
 namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 void make_folder(const fs::path& dir) {
   std::error_code ec;

@@ -14,6 +14,7 @@
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/engine/image_io.hpp"
 #include "partgrasp/engine/load_input.hpp"
+#include "partgrasp/engine/stopwatch.hpp"
 #include "partgrasp/engine/threads.hpp"
 #include "partgrasp/pipeline/eval/psb_eval.hpp"
 #include "partgrasp/pipeline/eval/synth_eval.hpp"
@@ -56,10 +57,6 @@ std::vector<int> split_ints(const std::string& s, const std::string& option) {
 
 void write_json(const std::string& path, const nlohmann::json& j) {
   write_atomically(path, [&](std::ostream& o) { o << j.dump(2) << "\n"; });
-}
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 }  // namespace

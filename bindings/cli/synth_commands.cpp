@@ -8,6 +8,7 @@
 #include "partgrasp/engine/image_io.hpp"
 #include "partgrasp/engine/mesh_to_surfels.hpp"
 #include "partgrasp/engine/preview.hpp"
+#include "partgrasp/engine/stopwatch.hpp"
 #include "partgrasp/pipeline/synth/object_families.hpp"
 #include "partgrasp/pipeline/synth/scene.hpp"
 #include "partgrasp/pipeline/synth/scene_composer.hpp"
@@ -39,10 +40,6 @@ struct SynthCommands::State {
 };
 
 namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 // One PNG per family: its members side by side (at most 8 per row), parts coloured.
 void write_family_sheets(const fs::path& dir, const std::vector<std::string>& categories, int count,

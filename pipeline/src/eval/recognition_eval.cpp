@@ -8,16 +8,13 @@
 
 #include <nlohmann/json.hpp>
 
+#include "partgrasp/engine/stopwatch.hpp"
 #include "partgrasp/pipeline/recognition/test_views.hpp"
 #include "partgrasp/pipeline/version.hpp"
 
 namespace partgrasp {
 
 namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 double percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0;

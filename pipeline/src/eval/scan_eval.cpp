@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "partgrasp/engine/error.hpp"
+#include "partgrasp/engine/stopwatch.hpp"
 #include "partgrasp/pipeline/recognition/test_views.hpp"
 #include "partgrasp/pipeline/scan/scan_path.hpp"
 #include "partgrasp/pipeline/scan/scan_simulator.hpp"
@@ -20,10 +21,6 @@
 namespace partgrasp {
 
 namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 double median(std::vector<double> v) {
   if (v.empty()) return 0;

@@ -3,15 +3,12 @@
 #include <chrono>
 #include <map>
 
+#include "partgrasp/engine/stopwatch.hpp"
 #include "partgrasp/pipeline/recognition/test_views.hpp"
 
 namespace partgrasp {
 
 namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 // Table, clusters, then the filter per cluster against one occluder scene of Σ.
 void find_objects(Perception& p, std::span<const Eigen::Isometry3f> scan_poses,

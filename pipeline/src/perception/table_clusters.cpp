@@ -18,15 +18,12 @@
 
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/engine/random.hpp"
+#include "partgrasp/engine/stopwatch.hpp"
 
 namespace partgrasp {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
 void check_table_options(const TableOptions& o) {
   if (!std::isfinite(o.distance_threshold) || o.distance_threshold <= 0.f)
     throw InvalidInput("TableOptions.distance_threshold: " + std::to_string(o.distance_threshold) +

@@ -14,6 +14,7 @@
 #include "partgrasp/engine/mesh_to_surfels.hpp"
 #include "partgrasp/engine/normals.hpp"
 #include "partgrasp/engine/psb.hpp"
+#include "partgrasp/engine/stopwatch.hpp"
 #include "partgrasp/pipeline/recognition/builtin_dataset.hpp"
 #include "partgrasp/pipeline/recognition/prototypes.hpp"
 #include "partgrasp/pipeline/recognition/test_views.hpp"
@@ -22,10 +23,6 @@
 namespace partgrasp {
 
 namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 // Names in natural order: all-digit names by value ("2" < "10", PSB model ids), then bytes.
 bool natural_less(const std::string& a, const std::string& b) {

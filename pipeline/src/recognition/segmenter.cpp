@@ -5,15 +5,12 @@
 #include <tbb/parallel_for.h>
 
 #include "partgrasp/engine/error.hpp"
+#include "partgrasp/engine/stopwatch.hpp"
 #include "partgrasp/kernels/image_search.hpp"
 
 namespace partgrasp {
 
 namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 struct Vote {
   std::int32_t point;

@@ -7,15 +7,10 @@
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/engine/normals.hpp"
 #include "partgrasp/engine/projector.hpp"
+#include "partgrasp/engine/stopwatch.hpp"
 #include "partgrasp/engine/view_set.hpp"
 
 namespace partgrasp {
-
-namespace {
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-}  // namespace
 
 std::vector<Camera> make_param_views(const SurfelCloud& cloud, const BishPaParams& params) {
   const Intrinsics K = Intrinsics::square(params.image_size);
