@@ -54,12 +54,6 @@ struct PerceptionCommands::State {
 
 namespace {
 
-void make_folder(const fs::path& dir) {
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  if (ec) throw Error("cannot create the folder " + dir.string() + ": " + ec.message());
-}
-
 // A contact sheet of the cluster seen from every view of A: accepted views (B) black on white,
 // rejected ones light grey.
 RgbImage view_sheet(const PerceivedObject& object, const BishPaParams& params) {
@@ -120,7 +114,7 @@ int run_perceive(const PerceptionCommands::State& s) {
   }
 
   const fs::path out(s.out);
-  make_folder(out);
+  make_output_folder(out);
   write_cloud(p.map.cloud, out / "map.ply");
   write_cloud(p.map.cloud, out / "map.pcd");
   if (p.octree) p.octree->write_bt(out / "octree.bt");

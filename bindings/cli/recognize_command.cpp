@@ -103,9 +103,7 @@ int run_recognize(const RecognizeCommand::State& s) {
 
   if (!s.out.empty() && !objects.empty()) {
     const fs::path out(s.out);
-    std::error_code ec;
-    fs::create_directories(out, ec);
-    if (ec) throw Error("cannot create the folder " + out.string() + ": " + ec.message());
+    make_output_folder(out);
     write_cloud(predicted, out / "recognized.ply");
     write_cloud(predicted, out / "recognized.pcd");
     // Truth beside prediction, from the same camera.

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <iostream>
 
+#include "partgrasp/engine/atomic_file.hpp"
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/engine/image_io.hpp"
 #include "partgrasp/engine/mesh_to_surfels.hpp"
@@ -44,9 +45,7 @@ namespace {
 // One PNG per family: its members side by side (at most 8 per row), parts coloured.
 void write_family_sheets(const fs::path& dir, const std::vector<std::string>& categories, int count,
                          std::uint64_t seed) {
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  if (ec) throw Error("cannot create the folder " + dir.string() + ": " + ec.message());
+  make_output_folder(dir);
   for (const std::string& category : categories) {
     std::vector<RgbImage> images;
     for (int i = 0; i < count; ++i) {

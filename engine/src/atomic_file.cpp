@@ -3,6 +3,7 @@
 #include <atomic>
 #include <fstream>
 #include <string>
+#include <system_error>
 
 #include <unistd.h>
 
@@ -51,6 +52,12 @@ void write_file_atomically(const fs::path& path, std::span<const char> bytes) {
   write_atomically(path, [&](std::ostream& out) {
     out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
   });
+}
+
+void make_output_folder(const std::filesystem::path& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw Error("cannot create the folder " + dir.string() + ": " + ec.message());
 }
 
 }  // namespace partgrasp

@@ -68,6 +68,21 @@ TEST(ImageIo, PngRoundTripIsExact) {
   EXPECT_THROW(read_png(dir / "junk.png"), ParseError);
 }
 
+TEST(AtomicFile, OutputFolderIsMadeWithItsParentsOrRefusedByName) {
+  test::TempDir dir;
+  make_output_folder(dir / "a/b/c");
+  EXPECT_TRUE(std::filesystem::is_directory(dir / "a/b/c"));
+  make_output_folder(dir / "a/b/c");  // already there: nothing to do
+  test::write_text(dir / "file", "x");
+  try {
+    make_output_folder(dir / "file/sub");
+    ADD_FAILURE() << "made a folder under a file";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("cannot create the folder"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("file/sub"), std::string::npos) << e.what();
+  }
+}
+
 TEST(AtomicFile, FailedWriteLeavesTheOldFileAndNoTemporary) {
   test::TempDir dir;
   const fs::path target = dir / "out.txt";

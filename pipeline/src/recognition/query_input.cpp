@@ -28,7 +28,7 @@ LoadedInput load_synth(std::string_view input, const BishPaParams& params) {
   in.kind = "synth";
   in.mesh_vertices = mesh.num_vertices();
   in.mesh_faces = mesh.num_faces();
-  in.cloud = synth_cloud(category, seed, params).cloud;  // as the dataset's synth clouds are
+  in.cloud = synth_cloud(category, seed, mesh, params).cloud;  // as the dataset's synth clouds are
   in.surfel_radius = in.cloud.radii.front();
   return in;
 }

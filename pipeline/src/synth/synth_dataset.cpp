@@ -4,6 +4,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include "partgrasp/engine/atomic_file.hpp"
 #include "partgrasp/engine/cloud_io.hpp"
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/engine/labelled_folder.hpp"
@@ -47,8 +48,12 @@ std::string synth_object_name(std::string_view category, std::uint64_t seed) {
 
 LabelledCloud synth_cloud(std::string_view category, std::uint64_t seed,
                           const BishPaParams& params) {
-  return cloud_of(category, synth_object_name(category, seed), make_synth_object(category, seed),
-                  params);
+  return synth_cloud(category, seed, make_synth_object(category, seed), params);
+}
+
+LabelledCloud synth_cloud(std::string_view category, std::uint64_t seed, const TriMesh& mesh,
+                          const BishPaParams& params) {
+  return cloud_of(category, synth_object_name(category, seed), mesh, params);
 }
 
 std::vector<LabelledCloud> synth_clouds(const std::vector<std::string>& categories,
@@ -108,15 +113,13 @@ SynthFolderReport write_synth_folder(const fs::path& dir, const SynthFolderOptio
   cloud_options.write_labels = false;
   for (const std::string& category : or_all(options.categories)) {
     const fs::path folder = dir / category;
-    std::error_code ec;
-    fs::create_directories(folder, ec);
-    if (ec) throw Error("cannot create the folder " + folder.string() + ": " + ec.message());
+    make_output_folder(folder);
     LabelSet parts;
     for (int i = 0; i < options.count; ++i) {
       const std::uint64_t seed = options.first_seed + std::uint64_t(i);
       const TriMesh mesh = make_synth_object(category, seed);
       if (parts.empty()) parts = mesh.label_set;
-      const LabelledCloud c = cloud_of(category, synth_object_name(category, seed), mesh, {});
+      const LabelledCloud c = synth_cloud(category, seed, mesh);
       const fs::path cloud_path = folder / (c.name + ".pcd");
       write_cloud(c.cloud, cloud_path, cloud_options);
       report.files.push_back(cloud_path);

@@ -24,4 +24,8 @@ void write_file_atomically(const std::filesystem::path& path, std::span<const ch
 std::filesystem::path temporary_path_for(const std::filesystem::path& path);
 void commit_temporary(const std::filesystem::path& tmp, const std::filesystem::path& path);
 
+// Creates `dir` and its parents when missing (an output folder). Throws Error "cannot create the
+// folder DIR: REASON".
+void make_output_folder(const std::filesystem::path& dir);
+
 }  // namespace partgrasp

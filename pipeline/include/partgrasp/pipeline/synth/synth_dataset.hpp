@@ -25,6 +25,9 @@ std::string synth_object_name(std::string_view category, std::uint64_t seed);
 // scan would see.
 LabelledCloud synth_cloud(std::string_view category, std::uint64_t seed,
                           const BishPaParams& params = {});
+// The same for a member already made (mesh = make_synth_object(category, seed)).
+LabelledCloud synth_cloud(std::string_view category, std::uint64_t seed, const TriMesh& mesh,
+                          const BishPaParams& params = {});
 
 // Members first_seed .. first_seed + count - 1 of each category (all of synth_categories() when
 // `categories` is empty), category-major. Generated in parallel; the result does not depend on
