@@ -14,17 +14,12 @@
 
 namespace partgrasp {
 
-namespace {
-
 double percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
-  // Nearest rank.
   const std::size_t rank = std::size_t(std::ceil(q * double(v.size())));
   return v[std::min(v.size() - 1, rank == 0 ? 0 : rank - 1)];
 }
-
-}  // namespace
 
 EvalCloudResult recognize_and_score(const PartDataset& dataset, const LabelledCloud& truth,
                                     const RecognitionEvalOptions& options,

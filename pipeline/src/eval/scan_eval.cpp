@@ -22,10 +22,9 @@ namespace partgrasp {
 
 namespace {
 
+// The lower median, as the other evaluations report it.
 double median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v[(v.size() - 1) / 2];
+  return percentile(std::move(v), 0.5);
 }
 
 double percent(double part, double whole) {

@@ -64,6 +64,9 @@ void evaluate_split(std::vector<LabelledCloud> train, const std::vector<const La
                     const RecognitionEvalOptions& options, int fold, int repeat,
                     RecognitionEvalResult& result, const std::function<void()>& on_cloud = {});
 
+// The nearest-rank q-quantile of v (q in [0, 1]; 0.5: the lower median), 0 for an empty v.
+double percentile(std::vector<double> v, double q);
+
 // Fills the accuracies, per-category results and time percentiles from result.clouds.
 void aggregate(RecognitionEvalResult& result);
 
