@@ -232,40 +232,35 @@ void Fuser::compute_measurements(const DepthFrame& frame) {
   // Window sums by a row pass and a column pass (each a plain sum of 2 h + 1 terms, so the
   // result does not depend on how rows are split among threads).
   const int h = o_.normal_window;
-  tbb::parallel_for(tbb::blocked_range<int>(0, gh), [&](const tbb::blocked_range<int>& rows) {
-    for (int i = rows.begin(); i < rows.end(); ++i)
-      for (int j = 0; j < gw; ++j) {
-        const std::size_t c = std::size_t(i) * gw + j;
-        Eigen::Vector3f a = Eigen::Vector3f::Zero(), b = Eigen::Vector3f::Zero();
-        std::int32_t r = 0;
-        for (int jj = std::max(0, j - h); jj <= std::min(gw - 1, j + h); ++jj) {
-          const std::size_t n = std::size_t(i) * gw + jj;
-          a += m.dh_C[n];
-          b += m.dv_C[n];
-          r += m.rough[n];
+  // One pass: out[c] = the sum of in over the 2 h + 1 cells along rows (along_columns = false: j ±
+  // h) or along columns (i ± h), clipped at the grid's edge.
+  auto window_pass = [&](bool along_columns, const std::vector<Eigen::Vector3f>& in_h,
+                         const std::vector<Eigen::Vector3f>& in_v,
+                         const std::vector<std::int32_t>& in_rough,
+                         std::vector<Eigen::Vector3f>& out_h, std::vector<Eigen::Vector3f>& out_v,
+                         std::vector<std::int32_t>& out_rough) {
+    tbb::parallel_for(tbb::blocked_range<int>(0, gh), [&](const tbb::blocked_range<int>& rows) {
+      for (int i = rows.begin(); i < rows.end(); ++i)
+        for (int j = 0; j < gw; ++j) {
+          const std::size_t c = std::size_t(i) * gw + j;
+          const int at = along_columns ? i : j, size = along_columns ? gh : gw;
+          const std::size_t step = along_columns ? std::size_t(gw) : 1;
+          Eigen::Vector3f a = Eigen::Vector3f::Zero(), b = Eigen::Vector3f::Zero();
+          std::int32_t r = 0;
+          for (int k = std::max(0, at - h); k <= std::min(size - 1, at + h); ++k) {
+            const std::size_t n = c - std::size_t(at) * step + std::size_t(k) * step;
+            a += in_h[n];
+            b += in_v[n];
+            r += in_rough[n];
+          }
+          out_h[c] = a;
+          out_v[c] = b;
+          out_rough[c] = r;
         }
-        m.row_h_C[c] = a;
-        m.row_v_C[c] = b;
-        m.row_rough[c] = r;
-      }
-  });
-  tbb::parallel_for(tbb::blocked_range<int>(0, gh), [&](const tbb::blocked_range<int>& rows) {
-    for (int i = rows.begin(); i < rows.end(); ++i)
-      for (int j = 0; j < gw; ++j) {
-        const std::size_t c = std::size_t(i) * gw + j;
-        Eigen::Vector3f a = Eigen::Vector3f::Zero(), b = Eigen::Vector3f::Zero();
-        std::int32_t r = 0;
-        for (int ii = std::max(0, i - h); ii <= std::min(gh - 1, i + h); ++ii) {
-          const std::size_t n = std::size_t(ii) * gw + j;
-          a += m.row_h_C[n];
-          b += m.row_v_C[n];
-          r += m.row_rough[n];
-        }
-        m.sum_h_C[c] = a;
-        m.sum_v_C[c] = b;
-        m.sum_rough[c] = r;
-      }
-  });
+    });
+  };
+  window_pass(false, m.dh_C, m.dv_C, m.rough, m.row_h_C, m.row_v_C, m.row_rough);
+  window_pass(true, m.row_h_C, m.row_v_C, m.row_rough, m.sum_h_C, m.sum_v_C, m.sum_rough);
 
   // Pass 3: normals from the window sums of the differences, weights, radii, world frame.
   const Eigen::Matrix3f R_WC = frame.camera.X_WC.linear();
