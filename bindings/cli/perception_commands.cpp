@@ -214,26 +214,15 @@ int run_perceive(const PerceptionCommands::State& s) {
 
 int run_eval_scans(const PerceptionCommands::State& s) {
   ScanEvalOptions o;
-  o.params = s.params.params();
-  o.categorize = s.eval_query.categorize();
-  o.segment = s.eval_query.segment();
-  o.backend = s.eval_query.backend;
+  set_recognition_options(s.params.params(), s.eval_query, o);
   o.scenes = s.scenes;
   o.seed = s.seed;
   o.objects_per_scene = s.objects;
   o.categories = s.categories;
   o.train_per_category = s.train_per_category;
-  if (isatty(STDERR_FILENO))
-    o.progress = [](int done, int total) {
-      std::cerr << "\rscenes " << done << " / " << total << std::flush;
-      if (done == total) std::cerr << "\n";
-    };
+  o.progress = progress_line("scenes");
   const ScanEvalResult r = evaluate_scans(o);
-  const std::string md = scan_eval_markdown(o, r);
-  if (!s.json.empty())
-    write_atomically(s.json, [&](std::ostream& f) { f << scan_eval_json(o, r) << "\n"; });
-  if (!s.markdown.empty()) write_atomically(s.markdown, [&](std::ostream& f) { f << md; });
-  std::cout << md;
+  write_eval_outputs(s.json, s.markdown, scan_eval_json(o, r), scan_eval_markdown(o, r));
   return 0;
 }
 

@@ -2,11 +2,17 @@
 // recognize): the BiSH-PA parameter overrides and the query-time switches of spec §9.
 #pragma once
 
+#include <functional>
+#include <iostream>
 #include <string>
+
+#include <unistd.h>
 
 #include <CLI/CLI.hpp>
 
+#include "partgrasp/engine/atomic_file.hpp"
 #include "partgrasp/engine/error.hpp"
+#include "partgrasp/pipeline/eval/recognition_eval.hpp"
 #include "partgrasp/pipeline/recognition/bish_pa_params.hpp"
 #include "partgrasp/pipeline/recognition/categorizer.hpp"
 #include "partgrasp/pipeline/recognition/segmenter.hpp"
@@ -110,5 +116,35 @@ struct ParamArgs {
     return p;
   }
 };
+
+// The recognition switches of a run or an evaluation: `params` (the dataset's or the command
+// line's) and the query options.
+inline void set_recognition_options(const BishPaParams& params, const QueryArgs& query,
+                                    RecognitionEvalOptions& o) {
+  o.params = params;
+  o.categorize = query.categorize();
+  o.segment = query.segment();
+  o.backend = query.backend;
+}
+
+// A progress line "\r<what> done / total" on a terminal, nothing when stderr is not one.
+inline std::function<void(int, int)> progress_line(std::string what) {
+  if (!isatty(STDERR_FILENO)) return {};
+  return [what = std::move(what)](int done, int total) {
+    std::cerr << "\r" << what << " " << done << " / " << total << std::flush;
+    if (done == total) std::cerr << "\n";
+  };
+}
+
+// An evaluation's outputs: the JSON and the Markdown to their files when asked for (atomically),
+// the Markdown to stdout.
+inline void write_eval_outputs(const std::string& json_path, const std::string& markdown_path,
+                               const std::string& json, const std::string& markdown) {
+  if (!json_path.empty())
+    write_atomically(json_path, [&](std::ostream& out) { out << json << "\n"; });
+  if (!markdown_path.empty())
+    write_atomically(markdown_path, [&](std::ostream& out) { out << markdown; });
+  std::cout << markdown;
+}
 
 }  // namespace partgrasp::cli

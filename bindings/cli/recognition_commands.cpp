@@ -274,48 +274,24 @@ int run_segment(Commands& c) {
   return 0;
 }
 
-// A progress line on a terminal, nothing otherwise.
-std::function<void(int, int)> test_cloud_progress() {
-  if (!isatty(STDERR_FILENO)) return {};
-  return [](int done, int total) {
-    std::cerr << "\rtest clouds " << done << " / " << total << std::flush;
-    if (done == total) std::cerr << "\n";
-  };
-}
-
-// The switches every evaluation shares.
-void set_recognition_options(const Commands& c, RecognitionEvalOptions& o) {
-  o.params = c.eval_params.params();
-  o.categorize = c.eval_query.categorize();
-  o.segment = c.eval_query.segment();
-  o.backend = c.eval_query.backend;
-}
-
-void write_eval_outputs(const Commands& c, const std::string& json, const std::string& md) {
-  if (!c.eval_json.empty())
-    write_atomically(c.eval_json, [&](std::ostream& out) { out << json << "\n"; });
-  if (!c.eval_markdown.empty())
-    write_atomically(c.eval_markdown, [&](std::ostream& out) { out << md; });
-  std::cout << md;
-}
-
 int run_eval_synth(Commands& c) {
   SynthEvalOptions o;
-  set_recognition_options(c, o);
+  set_recognition_options(c.eval_params.params(), c.eval_query, o);
   o.categories = split_list(c.eval_categories);
   o.train_per_category = c.train_per_category;
   o.test_per_category = c.test_per_category;
   o.seed = c.synth_seed;
-  o.progress = test_cloud_progress();
+  o.progress = progress_line("test clouds");
   const RecognitionEvalResult r = evaluate_synth(o);
-  write_eval_outputs(c, synth_eval_json(o, r), synth_eval_markdown(o, r));
+  write_eval_outputs(c.eval_json, c.eval_markdown, synth_eval_json(o, r),
+                     synth_eval_markdown(o, r));
   return 0;
 }
 
 int run_eval_psb(Commands& c) {
   PsbEvalOptions o;
   o.data = c.eval_data;
-  set_recognition_options(c, o);
+  set_recognition_options(c.eval_params.params(), c.eval_query, o);
   const std::vector<std::string> cats = split_list(c.eval_categories);
   if (cats.size() == 1 && cats[0] == "all")
     o.all_categories = true;
@@ -324,9 +300,9 @@ int run_eval_psb(Commands& c) {
   o.folds = split_ints(c.eval_folds, "--folds");
   o.repeats = c.repeats;
   o.models_per_category = c.models_per_category;
-  o.progress = test_cloud_progress();
+  o.progress = progress_line("test clouds");
   const PsbEvalResult r = evaluate_psb(o);
-  write_eval_outputs(c, psb_eval_json(o, r), psb_eval_markdown(o, r));
+  write_eval_outputs(c.eval_json, c.eval_markdown, psb_eval_json(o, r), psb_eval_markdown(o, r));
   return 0;
 }
 

@@ -47,10 +47,7 @@ int run_recognize(const RecognizeCommand::State& s) {
   const std::vector<LabelledCloud> objects =
       scene_object_clouds(scene, fs::path(s.scene).parent_path(), dataset.params);
   RecognitionEvalOptions o;
-  o.params = dataset.params;
-  o.categorize = s.query.categorize();
-  o.segment = s.query.segment();
-  o.backend = s.query.backend;
+  set_recognition_options(dataset.params, s.query, o);
 
   // One label set by part name across all objects, so "handle" has one colour in the pictures.
   SurfelCloud truth, predicted;
