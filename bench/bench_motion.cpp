@@ -179,6 +179,31 @@ void BM_PlanToPreGrasp(benchmark::State& state) {
 }
 BENCHMARK(BM_PlanToPreGrasp)->Unit(benchmark::kMillisecond)->Iterations(30);
 
+// All IK solutions of one random reachable tool pose: the closed form (arg 0) and the numeric
+// solver (arg 1) on the same 64 goals, cycled.
+void BM_SolveIk(benchmark::State& state) {
+  const RobotModel robot = load_builtin_robot("ur5");
+  IkOptions options;
+  options.method = state.range(0) == 0 ? IkMethod::analytic : IkMethod::numeric;
+  SplitMix64 rng(11);
+  std::vector<Eigen::Isometry3d> goals;
+  for (int k = 0; k < 64; ++k) {
+    std::vector<double> q(6);
+    for (int i = 0; i < 6; ++i) q[i] = rng.uniform(robot.joints[i].lower, robot.joints[i].upper);
+    goals.push_back(tool_pose(robot, q));
+  }
+  std::size_t k = 0, solutions = 0;
+  for (auto _ : state) {
+    solutions +=
+        solve_ik(robot, goals[k++ % goals.size()], Eigen::Isometry3d::Identity(), options).size();
+  }
+  state.SetLabel(state.range(0) == 0 ? "closed form" : "numeric");
+  state.counters["solutions_per_goal"] = double(solutions) / double(state.iterations());
+  state.counters["goals_per_s"] =
+      benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_SolveIk)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+
 void BM_TimeParameterize(benchmark::State& state) {
   const Fixture& f = fixture();
   if (f.home.empty() || f.goal_sets.empty()) {

@@ -9,6 +9,7 @@
 #include "partgrasp/engine/atomic_file.hpp"
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/pipeline/motion/kinematics.hpp"
+#include "partgrasp/pipeline/motion/ur_kinematics.hpp"
 #include "partgrasp/pipeline/motion/urdf_robot.hpp"
 
 namespace partgrasp::cli {
@@ -18,6 +19,7 @@ struct RobotCommand::State {
   std::string robot = "ur5";
   std::string export_path;
   std::vector<double> fk, ik;
+  std::string ik_method = "auto";
 };
 
 namespace {
@@ -74,8 +76,14 @@ int run_robot(const RobotCommand::State& s) {
                   Eigen::AngleAxisd(s.ik[4] * kDeg, Eigen::Vector3d::UnitY()) *
                   Eigen::AngleAxisd(s.ik[3] * kDeg, Eigen::Vector3d::UnitX()))
                      .toRotationMatrix();
-    const auto solutions = solve_ik_or_throw(robot, X);
-    std::printf("%zu IK solutions (deg):\n", solutions.size());
+    IkOptions options;
+    options.method = s.ik_method == "numeric"    ? IkMethod::numeric
+                     : s.ik_method == "analytic" ? IkMethod::analytic
+                                                 : IkMethod::automatic;
+    const auto solutions = solve_ik_or_throw(robot, X, Eigen::Isometry3d::Identity(), options);
+    const bool closed_form = options.method != IkMethod::numeric && ur_geometry(robot).has_value();
+    std::printf("%zu IK solutions (deg, %s):\n", solutions.size(),
+                closed_form ? "closed form" : "numeric");
     for (const auto& q : solutions) {
       for (double v : q) std::printf(" %9.3f", v / kDeg);
       std::printf("\n");
@@ -99,6 +107,11 @@ void RobotCommand::add_to(CLI::App& app) {
   s.app->add_option("--fk", s.fk, "Joint values in degrees: print the tool pose")->delimiter(',');
   s.app->add_option("--ik", s.ik, "Tool pose x,y,z (m),roll,pitch,yaw (deg): print every solution")
       ->delimiter(',');
+  s.app
+      ->add_option("--ik-method", s.ik_method,
+                   "auto (closed form for a UR-type arm, else numeric), analytic or numeric")
+      ->check(CLI::IsMember({"auto", "analytic", "numeric"}))
+      ->capture_default_str();
 }
 
 int RobotCommand::run() {

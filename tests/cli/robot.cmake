@@ -21,6 +21,19 @@ if(NOT out MATCHES "10\\.0[0-9][0-9] +-80\\.0[0-9][0-9] +90\\.0[0-9][0-9] +-100\
   message(FATAL_ERROR "IK of the FK pose lacks the original joints 10,-80,90,-100,-90,20:\n${out}")
 endif()
 
+if(NOT out MATCHES "closed form")
+  message(FATAL_ERROR "the UR5's IK should use the closed form:\n${out}")
+endif()
+# The numeric solver finds the same eight solutions.
+string(REGEX MATCH "([0-9]+) IK solutions" count "${out}")
+set(closed_form_count ${CMAKE_MATCH_1})
+run("ik numeric" 0 robot ur5 --ik ${goal} --ik-method numeric)
+string(REGEX MATCH "([0-9]+) IK solutions \\(deg, numeric\\)" count "${out}")
+if(NOT CMAKE_MATCH_1 STREQUAL closed_form_count)
+  message(FATAL_ERROR "numeric IK found '${CMAKE_MATCH_1}' solutions, the closed form ${closed_form_count}:\n${out}")
+endif()
+run("bad ik method" 2 robot ur5 --ik ${goal} --ik-method magic)
+
 run("unknown robot" 3 robot ${W}/missing.urdf)
 file(WRITE ${W}/bad.urdf "<robot name='r'><link name='a'/>\n<joint name='j' type='revolute'>")
 run("malformed urdf" 3 robot ${W}/bad.urdf)

@@ -166,10 +166,17 @@ TEST_F(Ur5Kinematics, WrapIntoLimits) {
 // Every solution reaches the goal, lies in the limits, and the configuration the goal came from
 // is among them (up to whole turns) for at least 95 % of the goals. A UR5 has at most 8
 // solutions modulo 2π, so more would mean the deduplication failed.
-TEST_F(Ur5Kinematics, RoundTripsOnRandomConfigurations) {
+// Both methods: the closed form (the default for this arm) and the numeric solver.
+class Ur5RoundTrips : public ::testing::TestWithParam<IkMethod> {
+ protected:
+  RobotModel robot = load_builtin_robot("ur5");
+};
+
+TEST_P(Ur5RoundTrips, OnRandomConfigurations) {
   SplitMix64 rng(2024);
   const Eigen::Isometry3d X_WB = some_base();
-  const IkOptions options;
+  IkOptions options;
+  options.method = GetParam();
   int recovered = 0, total_solutions = 0;
   const int trials = 200;
   for (int k = 0; k < trials; ++k) {
@@ -202,20 +209,31 @@ TEST_F(Ur5Kinematics, RoundTripsOnRandomConfigurations) {
     recovered += found;
     total_solutions += int(solutions.size());
   }
-  EXPECT_GE(recovered, trials * 95 / 100);
-  std::printf("IK round trips: original recovered in %d/%d, %.2f solutions per goal\n", recovered,
-              trials, double(total_solutions) / trials);
+  // The closed form has no seeds to miss a branch with.
+  EXPECT_GE(recovered, GetParam() == IkMethod::numeric ? trials * 95 / 100 : trials);
+  std::printf("IK round trips (%s): original recovered in %d/%d, %.2f solutions per goal\n",
+              GetParam() == IkMethod::numeric ? "numeric" : "closed form", recovered, trials,
+              double(total_solutions) / trials);
 }
 
-// The default seeding finds every solution that a brute-force run with 1500 random seeds finds.
+INSTANTIATE_TEST_SUITE_P(Methods, Ur5RoundTrips,
+                         ::testing::Values(IkMethod::automatic, IkMethod::numeric),
+                         [](const auto& info) {
+                           return info.param == IkMethod::numeric ? "Numeric" : "ClosedForm";
+                         });
+
+// The numeric solver's default seeding finds every solution that a brute-force run with 1500
+// random seeds finds.
 TEST_F(Ur5Kinematics, DefaultSeedsFindWhatManySeedsFind) {
   SplitMix64 rng(99);
-  IkOptions brute;
+  IkOptions numeric;
+  numeric.method = IkMethod::numeric;
+  IkOptions brute = numeric;
   brute.min_seeds = brute.max_seeds = 1500;
   brute.seed = 12345;
   for (int k = 0; k < 6; ++k) {
     const Eigen::Isometry3d goal = tool_pose(robot, random_q(robot, rng));
-    const auto fast = solve_ik(robot, goal);
+    const auto fast = solve_ik(robot, goal, Eigen::Isometry3d::Identity(), numeric);
     const auto slow = solve_ik(robot, goal, Eigen::Isometry3d::Identity(), brute);
     ASSERT_EQ(fast.size(), slow.size()) << "goal " << k;
     for (std::size_t i = 0; i < fast.size(); ++i) {

@@ -6,12 +6,14 @@
 #include <cstdlib>
 #include <deque>
 #include <numbers>
+#include <optional>
 #include <string>
 
 #include <Eigen/Cholesky>
 
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/engine/random.hpp"
+#include "partgrasp/pipeline/motion/ur_kinematics.hpp"
 
 namespace partgrasp {
 
@@ -278,14 +280,38 @@ double joint_distance_mod_turns(std::span<const double> q, std::span<const doubl
   return d;
 }
 
-std::vector<std::vector<double>> solve_ik(const RobotModel& robot,
-                                          const Eigen::Isometry3d& X_WT_goal,
-                                          const Eigen::Isometry3d& X_WB, const IkOptions& options) {
-  check_options(options);
-  if (robot.dof() < 1) throw InvalidInput("solve_ik: robot '" + robot.name + "' has no joints");
-  if (!X_WT_goal.matrix().allFinite() || !X_WB.matrix().allFinite()) {
-    throw InvalidInput("solve_ik: goal or base pose is not finite");
+namespace {
+
+// The closed-form branches that land in the limits and reach the goal, each once.
+std::vector<std::vector<double>> analytic_solutions(const RobotModel& robot, const UrGeometry& ur,
+                                                    const Eigen::Isometry3d& X_WGoal,
+                                                    const Eigen::Isometry3d& X_WB,
+                                                    const IkOptions& options) {
+  std::vector<std::vector<double>> solutions;
+  for (const std::array<double, 6>& branch : ur_ik_branches(ur, X_WB.inverse() * X_WGoal)) {
+    Eigen::VectorXd q = Eigen::Map<const Eigen::VectorXd>(branch.data(), 6);
+    const Errors err =
+        error_norms(pose_error(tool_pose_and_jacobian(robot, q.data(), X_WB, nullptr), X_WGoal));
+    if (err.position > options.position_tolerance ||
+        err.orientation > options.orientation_tolerance) {
+      // acos/asin clamped at a boundary (a stretched arm, a wrist singularity) can leave a branch
+      // a rounding error away; a branch that is really wrong stays wrong and is dropped.
+      if (!converge(robot, X_WB, X_WGoal, options, q)) continue;
+    }
+    std::vector<double> wrapped = wrap_into_limits(robot, std::span<const double>(q.data(), 6));
+    if (!within_limits(robot, wrapped)) continue;
+    const bool seen = std::any_of(solutions.begin(), solutions.end(), [&](const auto& s) {
+      return joint_distance_mod_turns(s, wrapped) < options.duplicate_distance;
+    });
+    if (!seen) solutions.push_back(std::move(wrapped));
   }
+  return solutions;
+}
+
+std::vector<std::vector<double>> numeric_solutions(const RobotModel& robot,
+                                                   const Eigen::Isometry3d& goal,
+                                                   const Eigen::Isometry3d& X_WB,
+                                                   const IkOptions& options) {
   const int n = robot.dof();
   std::vector<std::vector<double>> solutions;
   // Every distinct converged point, also those outside the limits (not returned), so that each
@@ -295,17 +321,6 @@ std::vector<std::vector<double>> solve_ik(const RobotModel& robot,
     bool within_limits;
   };
   std::vector<Converged> converged;
-
-  // Quick reject: the goal origin beyond the reach bound cannot be reached by any q.
-  const Eigen::Vector3d p_BGoal = X_WB.inverse() * X_WT_goal.translation();
-  if ((p_BGoal - reach_centre(robot)).norm() > max_reach(robot) + options.position_tolerance) {
-    return solutions;
-  }
-
-  // Orthonormalise the goal's rotation so that a slightly non-orthogonal input still has an exact
-  // target (pose_error needs a rotation).
-  Eigen::Isometry3d goal = X_WT_goal;
-  goal.linear() = Eigen::Quaterniond(X_WT_goal.linear()).normalized().toRotationMatrix();
 
   std::deque<Eigen::VectorXd> pending;  // flip seeds of solutions found so far
   bool found_new = false;
@@ -352,6 +367,41 @@ std::vector<std::vector<double>> solve_ik(const RobotModel& robot,
   for (Converged& c : converged) {
     if (c.within_limits) solutions.push_back(std::move(c.q));
   }
+  return solutions;
+}
+
+}  // namespace
+
+std::vector<std::vector<double>> solve_ik(const RobotModel& robot,
+                                          const Eigen::Isometry3d& X_WT_goal,
+                                          const Eigen::Isometry3d& X_WB, const IkOptions& options) {
+  check_options(options);
+  if (robot.dof() < 1) throw InvalidInput("solve_ik: robot '" + robot.name + "' has no joints");
+  if (!X_WT_goal.matrix().allFinite() || !X_WB.matrix().allFinite()) {
+    throw InvalidInput("solve_ik: goal or base pose is not finite");
+  }
+  const int n = robot.dof();
+  const std::optional<UrGeometry> ur =
+      options.method == IkMethod::numeric ? std::nullopt : ur_geometry(robot);
+  if (options.method == IkMethod::analytic && !ur) {
+    throw InvalidInput("solve_ik: robot '" + robot.name +
+                       "' has no closed-form inverse kinematics (expected a UR-type arm: six "
+                       "z-axis joints with DH alpha = pi/2, 0, 0, pi/2, -pi/2); use the numeric "
+                       "method");
+  }
+  std::vector<std::vector<double>> solutions;
+  // Quick reject: the goal origin beyond the reach bound cannot be reached by any q.
+  const Eigen::Vector3d p_BGoal = X_WB.inverse() * X_WT_goal.translation();
+  if ((p_BGoal - reach_centre(robot)).norm() > max_reach(robot) + options.position_tolerance) {
+    return solutions;
+  }
+  // Orthonormalise the goal's rotation so that a slightly non-orthogonal input still has an exact
+  // target (pose_error needs a rotation).
+  Eigen::Isometry3d goal = X_WT_goal;
+  goal.linear() = Eigen::Quaterniond(X_WT_goal.linear()).normalized().toRotationMatrix();
+  solutions = ur ? analytic_solutions(robot, *ur, goal, X_WB, options)
+                 : numeric_solutions(robot, goal, X_WB, options);
+
   if (options.all_turn_equivalents) {
     std::vector<std::vector<double>> expanded;
     for (const auto& s : solutions) {

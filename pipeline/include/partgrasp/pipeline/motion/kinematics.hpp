@@ -34,13 +34,20 @@ Eigen::Matrix<double, 6, Eigen::Dynamic> tool_jacobian(
 Eigen::Matrix<double, 6, 1> pose_error(const Eigen::Isometry3d& X_WT,
                                        const Eigen::Isometry3d& X_WGoal);
 
+enum class IkMethod {
+  automatic,  // closed form when the arm has one (a UR-type arm, ur_kinematics.hpp), else numeric
+  analytic,   // closed form only; InvalidInput for an arm without one
+  numeric,    // damped least squares from many seeds, for any arm
+};
+
 struct IkOptions {
+  IkMethod method = IkMethod::automatic;
   double position_tolerance = 1e-6;     // m, |p_goal - p_tool|
   double orientation_tolerance = 1e-6;  // rad, angle of R_goal R_tool^T
-  // Damped least squares (Levenberg-Marquardt) runs from deterministic seeds: the flips of every
-  // solution found so far (elbow, wrist, shoulder), then SplitMix64 draws in the limits, in
-  // batches of `seed_batch`, until a whole batch finds nothing new after `min_seeds` draws, or
-  // `max_seeds` draws are spent.
+  // Numeric method: damped least squares (Levenberg-Marquardt) runs from deterministic seeds: the
+  // flips of every solution found so far (elbow, wrist, shoulder), then SplitMix64 draws in the
+  // limits, in batches of `seed_batch`, until a whole batch finds nothing new after `min_seeds`
+  // draws, or `max_seeds` draws are spent.
   int min_seeds = 48;
   int max_seeds = 192;
   int seed_batch = 16;
@@ -56,11 +63,15 @@ struct IkOptions {
 
 // All distinct joint vectors within the limits that put the tool frame at X_WT_goal (within the
 // tolerances), the base at X_WB, sorted lexicographically (deterministic: the same goal, robot and
-// options give the same bits). Empty when the goal is out of reach or no seed converged (a goal
-// within reach whose only solutions violate the limits, or one at the edge of the workspace that
-// the seeds miss). Near singularities the solution set is a continuum or solutions merge: then the
-// result is the distinct points the seeds converged to. Throws InvalidInput for non-finite poses
-// or options out of range.
+// options give the same bits). Empty when the goal is out of reach or its only solutions violate
+// the limits.
+// Closed form (a UR-type arm): the up-to-8 branches, each checked by forward kinematics (and
+// polished by a few Gauss-Newton steps where rounding near a singularity left it just outside the
+// tolerances); at a wrist singularity, where q4 + q6 is all that matters, the one with q6 = 0.
+// Numeric: also empty when no seed converged (a goal at the edge of the workspace that the seeds
+// miss); near singularities, the distinct points the seeds converged to.
+// Throws InvalidInput for non-finite poses, options out of range, or method = analytic for an arm
+// without a closed form.
 std::vector<std::vector<double>> solve_ik(
     const RobotModel& robot, const Eigen::Isometry3d& X_WT_goal,
     const Eigen::Isometry3d& X_WB = Eigen::Isometry3d::Identity(), const IkOptions& options = {});
