@@ -1,4 +1,5 @@
 add_subdirectory(cli)
+add_subdirectory(viewer)
 option(PARTGRASP_BUILD_PYTHON "Build the pybind11 Python module partgrasp" ON)
 if(PARTGRASP_BUILD_PYTHON)
   add_subdirectory(python)

@@ -5,12 +5,13 @@ set_target_properties(partgrasp_pipeline PROPERTIES EXPORT_NAME pipeline OUTPUT_
 target_include_directories(partgrasp_pipeline PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-# PCL (kd-trees, RANSAC, clustering), OctoMap, FCL, OMPL, urdfdom, maxflow and JSON stay private
-# to .cpp files.
+# PCL (kd-trees, RANSAC, clustering), OctoMap, FCL, OMPL, urdfdom, maxflow, JSON and OpenCV (the
+# evaluation plots' drawing and text) stay private to .cpp files.
 target_link_libraries(partgrasp_pipeline PUBLIC partgrasp::engine
   PRIVATE partgrasp_flags ${PCL_LIBRARIES} octomap fcl ${OMPL_LIBRARIES} urdfdom::urdfdom_model
-          PkgConfig::MAXFLOW nlohmann_json::nlohmann_json)
-target_include_directories(partgrasp_pipeline SYSTEM PRIVATE ${PCL_INCLUDE_DIRS} ${OMPL_INCLUDE_DIRS})
+          PkgConfig::MAXFLOW nlohmann_json::nlohmann_json ${OpenCV_LIBS})
+target_include_directories(partgrasp_pipeline SYSTEM PRIVATE ${PCL_INCLUDE_DIRS} ${OMPL_INCLUDE_DIRS}
+  ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(partgrasp_pipeline PRIVATE ${PCL_DEFINITIONS})
 target_compile_definitions(partgrasp_pipeline PRIVATE PARTGRASP_VERSION="${PROJECT_VERSION}")
 

@@ -25,6 +25,25 @@ else
   exit 1
 fi
 
+# --tests: also what only the test suite needs (Chromium, which draws the plan viewer's page).
+with_tests=0
+[ "${1:-}" = "--tests" ] && with_tests=1
+[ "$with_tests" = 1 ] && packages+=(chromium)
+
 export DEBIAN_FRONTEND=noninteractive
 "${sudo_cmd[@]}" apt-get update -q
 "${sudo_cmd[@]}" apt-get install -y -q --no-install-recommends "${packages[@]}"
+
+# The plan viewer (bindings/viewer): node and npm bundle three.js into the page. A machine may
+# already have Node.js from NodeSource (which bundles npm, and conflicts with Debian's npm).
+command -v node >/dev/null 2>&1 ||
+  "${sudo_cmd[@]}" apt-get install -y -q --no-install-recommends nodejs
+command -v npm >/dev/null 2>&1 ||
+  "${sudo_cmd[@]}" apt-get install -y -q --no-install-recommends npm
+# The pinned packages of package-lock.json, as the invoking user (not through sudo); skipped when
+# they are already installed at the locked versions.
+viewer_dir="$(cd "$(dirname "$0")/../bindings/viewer" && pwd)"
+if ! cmp -s "$viewer_dir/package-lock.json" "$viewer_dir/node_modules/.package-lock.json.ci" 2>/dev/null; then
+  (cd "$viewer_dir" && npm ci --no-audit --no-fund --loglevel=error &&
+    cp package-lock.json node_modules/.package-lock.json.ci)
+fi

@@ -66,8 +66,11 @@ add_test(NAME cli.perception
 add_test(NAME cli.robot
   COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:partgrasp> -DWORK=${CMAKE_CURRENT_BINARY_DIR}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/robot.cmake)
+add_test(NAME cli.plan
+  COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:partgrasp> -DWORK=${CMAKE_CURRENT_BINARY_DIR}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/plan.cmake)
 set_tests_properties(cli.render_builtin cli.bad_input cli.recognition cli.synth cli.perception
-  cli.robot PROPERTIES LABELS cli)
+  cli.robot cli.plan PROPERTIES LABELS cli)
 
 # The Python module, tested with pytest by the interpreter it was built for (Debian's, which has
 # numpy and pytest), from the build tree.
@@ -89,3 +92,22 @@ add_test(NAME cli.install_package
           -DLAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/install_package.cmake)
 set_tests_properties(cli.install_package PROPERTIES LABELS cli TIMEOUT 300)
+
+# The plan viewer page drawn by a real browser: headless Chromium with software WebGL loads the
+# fixture page offline, and check_page.mjs checks the viewer's counts, the console, and the
+# picture against tests/data/viewer/reference.png. Skips, saying why, without chromium or
+# bindings/viewer/node_modules (scripts/setup.sh --tests installs both).
+if(PARTGRASP_WITH_VIEWER)
+  add_executable(viewer_make_fixture_page ${CMAKE_CURRENT_SOURCE_DIR}/viewer/make_fixture_page.cpp)
+  target_link_libraries(viewer_make_fixture_page PRIVATE partgrasp::pipeline partgrasp_flags)
+  add_test(NAME viewer.chromium
+    COMMAND ${CMAKE_COMMAND} -DFIXTURE=$<TARGET_FILE:viewer_make_fixture_page>
+            -DNODE=${PARTGRASP_NODE_EXECUTABLE}
+            -DVIEWER_DIR=${PROJECT_SOURCE_DIR}/bindings/viewer
+            -DCHECK=${CMAKE_CURRENT_SOURCE_DIR}/viewer/check_page.mjs
+            -DREFERENCE=${CMAKE_CURRENT_SOURCE_DIR}/data/viewer/reference.png
+            -DWORK=${CMAKE_CURRENT_BINARY_DIR}/viewer_chromium
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/viewer/viewer.cmake)
+  set_tests_properties(viewer.chromium PROPERTIES LABELS viewer TIMEOUT 240
+    SKIP_REGULAR_EXPRESSION "SKIPPED:")
+endif()

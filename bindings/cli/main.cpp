@@ -22,6 +22,7 @@
 #include "partgrasp/engine/view_set.hpp"
 #include "partgrasp/pipeline/version.hpp"
 #include "perception_commands.hpp"
+#include "plan_commands.hpp"
 #include "recognition_commands.hpp"
 #include "recognize_command.hpp"
 #include "robot_command.hpp"
@@ -205,6 +206,8 @@ int main(int argc, char** argv) {
   perception.add_to(app);
   cli::RobotCommand robot;
   robot.add_to(app);
+  cli::PlanCommands plan;  // after recognition: it adds `eval grasps`
+  plan.add_to(app);
 
   try {
     app.parse(argc, argv);
@@ -221,6 +224,7 @@ int main(int argc, char** argv) {
     if (const int rc = recognize.run(); rc >= 0) return rc;
     if (const int rc = perception.run(); rc >= 0) return rc;
     if (const int rc = robot.run(); rc >= 0) return rc;
+    if (const int rc = plan.run(); rc >= 0) return rc;
   } catch (const Unavailable& e) {
     std::cerr << "partgrasp: unavailable: " << e.what() << "\n";
     return kUnavailable;

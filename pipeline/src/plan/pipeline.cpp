@@ -1,0 +1,413 @@
+#include "partgrasp/pipeline/plan/pipeline.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+
+#include "partgrasp/engine/error.hpp"
+#include "partgrasp/engine/stopwatch.hpp"
+#include "partgrasp/pipeline/motion/kinematics.hpp"
+#include "partgrasp/pipeline/motion/urdf_robot.hpp"
+#include "partgrasp/pipeline/recognition/test_views.hpp"
+#include "partgrasp/pipeline/scan/scan_simulator.hpp"
+#include "partgrasp/pipeline/synth/synth_dataset.hpp"
+
+namespace partgrasp {
+
+std::string_view to_string(PipelineStage stage) {
+  switch (stage) {
+    case PipelineStage::scan:
+      return "scan";
+    case PipelineStage::fusion:
+      return "fusion";
+    case PipelineStage::octree:
+      return "octree";
+    case PipelineStage::clusters:
+      return "clusters";
+    case PipelineStage::viewpoint_filter:
+      return "viewpoint_filter";
+    case PipelineStage::categorize:
+      return "categorize";
+    case PipelineStage::segment:
+      return "segment";
+    case PipelineStage::grasps:
+      return "grasps";
+    case PipelineStage::motion:
+      return "motion";
+    case PipelineStage::execute:
+      return "execute";
+  }
+  return "?";
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+std::string join(const std::vector<std::string>& names) {
+  std::string out;
+  for (const std::string& n : names) out += (out.empty() ? "" : ", ") + n;
+  return out;
+}
+
+// The table top as a rectangle in W: from the scene when known, else the bounding box of the
+// table fit's inliers (the plane's height at their centre).
+struct TableTop {
+  Eigen::Vector2d min_xy, max_xy;
+  double height = 0, thickness = 0.02;
+};
+
+TableTop table_top(const Perception& p, const std::optional<Table>& table) {
+  TableTop t;
+  if (table) {
+    t.min_xy = -0.5 * table->size;
+    t.max_xy = 0.5 * table->size;
+    t.height = table->height;
+    t.thickness = table->thickness;
+    return t;
+  }
+  const SurfelCloud& map = p.map.cloud;
+  if (p.table.inliers.empty()) throw NoSolution("no table found in the surfel map");
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e30), hi = -lo, sum = Eigen::Vector3d::Zero();
+  for (std::int32_t i : p.table.inliers) {
+    const Eigen::Vector3d x = map.position(i).cast<double>();
+    lo = lo.cwiseMin(x);
+    hi = hi.cwiseMax(x);
+    sum += x;
+  }
+  t.min_xy = lo.head<2>();
+  t.max_xy = hi.head<2>();
+  t.height = sum.z() / double(p.table.inliers.size());
+  return t;
+}
+
+Eigen::Isometry3d top_down(const Eigen::Vector3d& p_W) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear().col(0) = Eigen::Vector3d::UnitX();
+  X.linear().col(2) = -Eigen::Vector3d::UnitZ();
+  X.linear().col(1) = X.linear().col(2).cross(X.linear().col(0));
+  X.translation() = p_W;
+  return X;
+}
+
+RobotModel load_robot(const std::string& name) {
+  for (const std::string& b : builtin_robot_names())
+    if (name == b) return load_builtin_robot(name);
+  return load_robot_urdf(name);
+}
+
+// "4896 hands: 3000 in unknown or occupied space, 1200 too few points, ..." (largest first).
+std::string rejection_summary(const GraspStats& s) {
+  std::vector<std::pair<std::int64_t, std::string>> reasons = {
+      {s.start_in_collision, "start in collision"},
+      {s.no_room, "no room to approach"},
+      {s.too_few_points, "too few points between the fingers"},
+      {s.off_part, "off the part"},
+      {s.too_wide, "too wide"},
+      {s.foreign_points, "another object between the fingers"},
+      {s.not_antipodal, "not antipodal"},
+      {s.octree_blocked, "a finger in unknown or occupied space"}};
+  std::stable_sort(reasons.begin(), reasons.end(),
+                   [](const auto& a, const auto& b) { return a.first > b.first; });
+  std::string out = std::to_string(s.candidates) + " hands";
+  for (const auto& [count, why] : reasons)
+    if (count > 0) out += ", " + std::to_string(count) + " " + why;
+  return out;
+}
+
+// Joins the failure of a stage into the result, for people and for the trial tables.
+void fail(PipelineResult& r, std::string cause, std::string detail) {
+  r.failure_cause = std::move(cause);
+  r.detail = std::move(detail);
+}
+
+}  // namespace
+
+Pipeline::Pipeline(const PartDataset& dataset) : Pipeline(dataset, PipelineOptions()) {}
+
+Pipeline::Pipeline(const PartDataset& dataset, PipelineOptions options)
+    : dataset_(dataset), options_(std::move(options)) {
+  if (!(options_.completeness > 0 && options_.completeness <= 1))
+    throw InvalidInput("pipeline: completeness must be in (0, 1]");
+  if (!(options_.obstacle_height > 0)) throw InvalidInput("pipeline: obstacle_height must be > 0");
+}
+
+void Pipeline::check_task(const GraspTask& task) const {
+  std::vector<std::string> categories;
+  for (const DatasetCategory& c : dataset_.categories) categories.push_back(c.name);
+  const int c = dataset_.find_category(task.category);
+  if (c < 0) {
+    throw InvalidInput("task '" + task.category + ":" + task.part + "': unknown category '" +
+                       task.category + "' (the dataset has " + join(categories) + ")");
+  }
+  const std::vector<std::string>& parts = dataset_.categories[c].labels;
+  if (std::find(parts.begin(), parts.end(), task.part) == parts.end()) {
+    throw InvalidInput("task '" + task.category + ":" + task.part + "': category '" +
+                       task.category + "' has no part '" + task.part +
+                       "' (its parts: " + join(parts) + ")");
+  }
+}
+
+PipelineResult Pipeline::run(const Scene& scene, const std::filesystem::path& scene_dir,
+                             const GraspTask& task) const {
+  check_task(task);
+  const auto t0 = Clock::now();
+  if (options_.progress) options_.progress({PipelineStage::scan, "simulating the scan"});
+  const std::vector<DepthFrame> frames =
+      simulate_scene_scan(scene, scene_dir, options_.sensor, options_.completeness);
+  const double scan_s = seconds_since(t0);
+
+  std::vector<TruthObject> truth;
+  for (const LabelledCloud& c : scene_object_clouds(scene, scene_dir)) {
+    TruthObject t{c.category, c.cloud};
+    t.cloud.label_set = {};
+    for (const std::string& name : c.label_names) t.cloud.label_set.add(name);
+    truth.push_back(std::move(t));
+  }
+  PerceptionOptions po = options_.perception;
+  const Eigen::Vector2f half = 0.5f * scene.table.size.cast<float>();
+  const float top = float(scene.table.height);
+  po.octree.workspace_W = WorldBox{{-half.x() - 0.05f, -half.y() - 0.05f, top - 0.05f},
+                                   {half.x() + 0.05f, half.y() + 0.05f, top + 0.6f}};
+  if (options_.progress)
+    options_.progress({PipelineStage::fusion, std::to_string(frames.size()) + " frames"});
+  Perception p = perceive(frames, dataset_.params, po);
+  PipelineResult r = run(std::move(p), task, std::move(truth), scene.table);
+  r.times.scan = scan_s;
+  r.times.total = seconds_since(t0);
+  return r;
+}
+
+PipelineResult Pipeline::run(std::span<const DepthFrame> frames, const GraspTask& task) const {
+  check_task(task);
+  const auto t0 = Clock::now();
+  const std::size_t n =
+      std::max<std::size_t>(1, std::size_t(std::ceil(options_.completeness * frames.size())));
+  if (options_.progress) options_.progress({PipelineStage::fusion, std::to_string(n) + " frames"});
+  Perception p =
+      perceive(frames.first(std::min(n, frames.size())), dataset_.params, options_.perception);
+  PipelineResult r = run(std::move(p), task);
+  r.times.total = seconds_since(t0);
+  return r;
+}
+
+PipelineResult Pipeline::run(SurfelCloud scene_cloud, std::span<const Eigen::Isometry3f> scan_poses,
+                             const GraspTask& task) const {
+  check_task(task);
+  const auto t0 = Clock::now();
+  if (options_.progress) options_.progress({PipelineStage::clusters, "a ready scene cloud"});
+  Perception p =
+      perceive_cloud(std::move(scene_cloud), scan_poses, dataset_.params, options_.perception);
+  PipelineResult r = run(std::move(p), task);
+  r.times.total = seconds_since(t0);
+  return r;
+}
+
+PipelineResult Pipeline::run(Perception perception, const GraspTask& task,
+                             std::vector<TruthObject> truth, std::optional<Table> table) const {
+  check_task(task);
+  const auto t0 = Clock::now();
+  const PipelineOptions& o = options_;
+  auto report = [&](PipelineStage stage, std::string message) {
+    if (o.progress) o.progress({stage, std::move(message)});
+  };
+  PipelineResult r;
+  r.task = task;
+  r.perception = std::move(perception);
+  const Perception& p = r.perception;
+  r.times.fusion = p.times.fusion;
+  r.times.octree = p.times.octree;
+  r.times.clusters = p.times.clusters;
+  // The filter's own cost includes building the occluder scene it casts against.
+  r.times.viewpoint_filter = p.times.viewpoint_filter + p.times.occluders;
+  report(PipelineStage::clusters, std::to_string(p.objects.size()) + " clusters");
+
+  // Recognition: every cluster categorised; those of the task's category segmented.
+  const int category = dataset_.find_category(task.category);
+  const DatasetCategory& dc = dataset_.categories[category];
+  const int part =
+      int(std::find(dc.labels.begin(), dc.labels.end(), task.part) - dc.labels.begin());
+  for (std::size_t i = 0; i < p.objects.size(); ++i) {
+    const PerceivedObject& object = p.objects[i];
+    RecognizedCluster rc;
+    rc.cluster = int(i);
+    rc.cloud = object.cloud;
+    rc.truth_object = object.truth_object;
+    std::vector<int> keep = object.views.accepted;
+    if (keep.empty())  // the filter left nothing: recognise with all of A
+      for (int k = 0; k < int(object.views.reason.size()); ++k) keep.push_back(k);
+    auto t = Clock::now();
+    const TestViews views = make_partial_test_views(rc.cloud, dataset_.params, keep, o.backend);
+    int c = category;
+    if (!o.known_category) {
+      c = categorize(dataset_, views, o.categorize).category;
+      report(PipelineStage::categorize,
+             "cluster_" + std::to_string(i) + ": " + dataset_.categories[c].name);
+    }
+    rc.category = dataset_.categories[c].name;
+    r.times.categorize += seconds_since(t);
+    if (c == category) {
+      t = Clock::now();
+      try {
+        const Segmentation seg = segment(dataset_, c, rc.cloud, views, o.segment);
+        rc.cloud.labels = seg.labels;
+        rc.cloud.label_set = {};
+        for (const std::string& l : dc.labels) rc.cloud.label_set.add(l);
+        rc.segmented = true;
+        rc.part_points = int(std::count(seg.labels.begin(), seg.labels.end(), part));
+      } catch (const NoSolution&) {
+        // no point got a vote: the cluster stays unsegmented and cannot be the target
+      }
+      r.times.segment += seconds_since(t);
+      report(PipelineStage::segment, "cluster_" + std::to_string(i) + ": " +
+                                         std::to_string(rc.part_points) + " " + task.part +
+                                         " points");
+    }
+    r.clusters.push_back(std::move(rc));
+  }
+
+  // Targets: the clusters of the category, most l* points first (ties: lower index).
+  std::vector<int> targets;
+  for (int i = 0; i < int(r.clusters.size()); ++i)
+    if (r.clusters[i].segmented && r.clusters[i].part_points > 0) targets.push_back(i);
+  std::stable_sort(targets.begin(), targets.end(), [&](int a, int b) {
+    return r.clusters[a].part_points > r.clusters[b].part_points;
+  });
+  const auto finish = [&] {
+    r.times.planning = r.times.viewpoint_filter + r.times.categorize + r.times.segment +
+                       r.times.grasps + r.times.motion;
+    r.times.total = seconds_since(t0) + r.times.fusion + r.times.octree + r.times.clusters +
+                    r.times.viewpoint_filter;
+  };
+  if (targets.empty()) {
+    std::vector<std::string> found;
+    for (const RecognizedCluster& rc : r.clusters) found.push_back(rc.category);
+    const bool of_category = std::any_of(r.clusters.begin(), r.clusters.end(),
+                                         [](const RecognizedCluster& rc) { return rc.segmented; });
+    fail(r, "no object of the category",
+         of_category ? "the clusters of category '" + task.category + "' have no point of part '" +
+                           task.part + "'"
+                     : "none of the " + std::to_string(r.clusters.size()) + " clusters is a '" +
+                           task.category + "' (found: " +
+                           (found.empty() ? std::string("nothing") : join(found)) + ")");
+    finish();
+    return r;
+  }
+
+  // The collision world: table, Ω (occupied and unknown voxels over the table, cleared near every
+  // cluster, which are meshes of their own), the clusters' surfels, and the robot.
+  const TableTop tt = table_top(p, table);
+  CollisionWorld world;
+  Eigen::Isometry3d X_table = Eigen::Isometry3d::Identity();
+  X_table.translation() << 0.5 * (tt.min_xy + tt.max_xy), tt.height - 0.5 * tt.thickness;
+  world.add_box(
+      X_table,
+      Eigen::Vector3d(tt.max_xy.x() - tt.min_xy.x(), tt.max_xy.y() - tt.min_xy.y(), tt.thickness),
+      "table");
+  std::optional<OccupancyMap> octree;
+  if (p.octree) {
+    octree = *p.octree;
+    for (const PerceivedObject& object : p.objects) octree->clear_near(object.cloud);
+    const WorldBox box{
+        Eigen::Vector3f(float(tt.min_xy.x()), float(tt.min_xy.y()), float(tt.height) + 0.005f),
+        Eigen::Vector3f(float(tt.max_xy.x()), float(tt.max_xy.y()),
+                        float(tt.height + o.obstacle_height))};
+    world.add_octree(*octree, box);
+  }
+  for (std::size_t i = 0; i < p.objects.size(); ++i) world.add_surfels(p.objects[i].cloud, int(i));
+  r.robot = load_robot(o.robot);
+  const Eigen::Vector2d centre = 0.5 * (tt.min_xy + tt.max_xy);
+  if (o.X_WB) {
+    r.X_WB = *o.X_WB;
+  } else {
+    r.X_WB = Eigen::Isometry3d::Identity();
+    r.X_WB.translation() = Eigen::Vector3d(centre.x(), tt.min_xy.y() - 0.15, tt.height);
+  }
+  world.set_robot(r.robot, r.X_WB);
+  r.start = o.start;
+  if (r.start.empty()) {
+    for (const auto& q :
+         solve_ik(r.robot, top_down({centre.x(), centre.y(), tt.height + 0.45}), r.X_WB))
+      if (!world.in_collision(q)) {
+        r.start = q;
+        break;
+      }
+    if (r.start.empty())
+      throw NoSolution("robot '" + r.robot.name +
+                       "': no collision-free home configuration 45 cm above the table centre; "
+                       "give a start configuration");
+  }
+
+  // Grasps and motion per target, best target first; the first that plans wins.
+  std::string last_cause = "no grasp", last_detail;
+  for (int target : targets) {
+    const RecognizedCluster& rc = r.clusters[target];
+    auto t = Clock::now();
+    std::vector<GraspCandidate> grasps;
+    GraspStats stats;
+    if (o.grasp_source) {
+      grasps = o.grasp_source(rc.cloud, part, p.map.cloud);
+    } else {
+      grasps = generate_grasps(rc.cloud, part, p.map.cloud, octree ? &*octree : nullptr, o.grasps,
+                               &stats);
+    }
+    r.times.grasps += seconds_since(t);
+    report(PipelineStage::grasps,
+           "cluster_" + std::to_string(target) + ": " + std::to_string(grasps.size()) + " grasps");
+    if (grasps.empty()) {
+      last_cause = "no grasp";
+      last_detail = "no collision-free antipodal grasp on part '" + task.part + "' of cluster_" +
+                    std::to_string(target) + " (" + rejection_summary(stats) + ")";
+      if (r.target < 0) {
+        r.target = target;
+        r.grasp_stats = stats;
+      }
+      continue;
+    }
+    t = Clock::now();
+    GraspMotion motion = plan_grasp_motion(world, r.start, grasps, target, o.motion);
+    r.times.motion += seconds_since(t);
+    r.target = target;
+    r.grasps = std::move(grasps);
+    r.grasp_stats = stats;
+    r.motion = std::move(motion);
+    report(PipelineStage::motion, r.motion.found()
+                                      ? "grasp " + std::to_string(r.motion.grasp) + " planned"
+                                      : "no grasp could be planned");
+    if (r.motion.found()) break;
+    last_cause = "no motion plan";
+    last_detail =
+        "none of the " + std::to_string(r.motion.attempts.size()) + " grasps tried on cluster_" +
+        std::to_string(target) + " could be planned" +
+        (r.motion.attempts.empty() ? "" : " (last: " + r.motion.attempts.back().outcome + ")");
+  }
+  if (!r.motion.found()) {
+    fail(r, last_cause, last_detail);
+    finish();
+    return r;
+  }
+
+  // Execution: the caller's executor, else the simulated one against the ground truth.
+  std::optional<SimulatedExecutor> simulated;
+  Executor* executor = o.executor;
+  if (executor == nullptr && !truth.empty()) {
+    SimulatedExecutorOptions so;
+    so.X_TG = o.motion.X_TG;
+    simulated.emplace(world, std::move(truth), o.grasps.gripper, so);
+    executor = &*simulated;
+  }
+  if (executor != nullptr) {
+    report(PipelineStage::execute, "playing the trajectory");
+    const auto t = Clock::now();
+    r.execution = executor->execute(r.motion.trajectory, task, r.target);
+    r.times.execute = seconds_since(t);
+    if (!r.execution->success) fail(r, r.execution->failure_cause, r.execution->detail);
+    report(PipelineStage::execute,
+           r.execution->success ? "success" : "failed: " + r.execution->failure_cause);
+  }
+  finish();
+  return r;
+}
+
+}  // namespace partgrasp

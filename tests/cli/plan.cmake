@@ -1,0 +1,115 @@
+# The end-to-end commands as a user runs them: plan on a generated scene (with a small dataset),
+# demo, a tiny eval grasps, and the clear failures: unknown category or part (exit 3), a scene
+# with no object of the category and an unreachable object (exit 1 with the cause), never a crash.
+# Run by CTest as: cmake -DEXE=... -DWORK=... -P plan.cmake
+set(W ${WORK}/cli_plan)
+file(REMOVE_RECURSE ${W})
+file(MAKE_DIRECTORY ${W})
+include(${CMAKE_CURRENT_LIST_DIR}/run_helper.cmake)
+
+run("dataset" 0 dataset build --from synth:4 --categories cup,hammer,pan --out ${W}/ds.pgds)
+run("scene" 0 synth scene --objects 2 --categories cup,pan --seed 1 --out ${W}/scene.json)
+
+# plan: success or a stated failure cause (exit 0 or 1), and every output either way.
+execute_process(COMMAND ${EXE} plan --scene ${W}/scene.json --task cup:handle --dataset ${W}/ds.pgds
+                        --out ${W}/plan RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT (rc EQUAL 0 OR rc EQUAL 1))
+  message(FATAL_ERROR "plan: exit ${rc}\n${out}\n${err}")
+endif()
+foreach(f plan.json target.png grasp.png)
+  if(NOT EXISTS ${W}/plan/${f})
+    message(FATAL_ERROR "plan did not write ${f}:\n${out}")
+  endif()
+endforeach()
+file(READ ${W}/plan/plan.json j)
+string(JSON success GET "${j}" success)
+string(JSON category GET "${j}" task category)
+string(JSON n_clusters LENGTH "${j}" clusters)
+string(JSON planning_s GET "${j}" times_s planning)
+if(NOT category STREQUAL "cup" OR NOT n_clusters EQUAL 2)
+  message(FATAL_ERROR "plan.json: task ${category}, ${n_clusters} clusters\n${j}")
+endif()
+if(success AND NOT rc EQUAL 0)
+  message(FATAL_ERROR "plan.json says success but the exit code is ${rc}")
+endif()
+if(success)
+  foreach(f trajectory.json trajectory.csv)
+    if(NOT EXISTS ${W}/plan/${f})
+      message(FATAL_ERROR "a successful plan did not write ${f}")
+    endif()
+  endforeach()
+else()
+  string(JSON cause GET "${j}" failure_cause)
+  if(NOT err MATCHES "${cause}")
+    message(FATAL_ERROR "failed plan: stderr does not state the cause '${cause}': ${err}")
+  endif()
+endif()
+if(NOT out MATCHES "planning +[0-9.]+ s")
+  message(FATAL_ERROR "plan: no time table:\n${out}")
+endif()
+message(STATUS "plan: success=${success}, planning ${planning_s} s")
+
+# Bad tasks: named clearly, before any work.
+run("unknown category" 3 plan --scene ${W}/scene.json --task teapot:spout --dataset ${W}/ds.pgds
+    --out ${W}/bad)
+if(NOT err MATCHES "unknown category 'teapot' \\(the dataset has cup, hammer, pan\\)")
+  message(FATAL_ERROR "unknown category: ${err}")
+endif()
+run("unknown part" 3 plan --scene ${W}/scene.json --task cup:spout --dataset ${W}/ds.pgds
+    --out ${W}/bad)
+if(NOT err MATCHES "has no part 'spout' \\(its parts: body, handle\\)")
+  message(FATAL_ERROR "unknown part: ${err}")
+endif()
+run("malformed task" 3 plan --scene ${W}/scene.json --task cup --dataset ${W}/ds.pgds --out ${W}/bad)
+# No hammer in the scene: exit 1 and the cause.
+run("no such object" 1 plan --scene ${W}/scene.json --task hammer:handle --dataset ${W}/ds.pgds
+    --out ${W}/none)
+if(NOT err MATCHES "no object of the category")
+  message(FATAL_ERROR "no such object: ${err}")
+endif()
+file(READ ${W}/none/plan.json j)
+string(JSON cause GET "${j}" failure_cause)
+if(NOT cause STREQUAL "no object of the category")
+  message(FATAL_ERROR "no such object: failure_cause ${cause}")
+endif()
+# An unreachable object: a robot URDF whose base stands 5 m away cannot reach anything.
+run("export robot" 0 robot ur5 --export ${W}/ur5.urdf)
+file(READ ${W}/ur5.urdf urdf)
+string(REPLACE "<robot name=\"ur5_parallel_gripper\">"
+       "<robot name=\"far_ur5\">\n  <link name=\"world\"/>\n  <joint name=\"far\" type=\"fixed\"><parent link=\"world\"/><child link=\"base_link\"/><origin xyz=\"5 0 0\"/></joint>"
+       urdf "${urdf}")
+file(WRITE ${W}/far.urdf "${urdf}")
+execute_process(COMMAND ${EXE} plan --scene ${W}/scene.json --task cup:handle --dataset ${W}/ds.pgds
+                        --robot ${W}/far.urdf --known-category --out ${W}/far
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT rc EQUAL 1 OR NOT err MATCHES "no (motion plan|grasp)|home configuration")
+  message(FATAL_ERROR "unreachable object: exit ${rc}, expected 1 with the cause\n${out}\n${err}")
+endif()
+
+# A tiny eval grasps: the JSON has the trial fields.
+run("eval grasps" 0 eval grasps --tasks cup:handle --scenes 1 --completeness 1 --train-per-category 3
+    --json ${W}/grasps.json --plot ${W}/grasps.png)
+file(READ ${W}/grasps.json j)
+string(JSON n LENGTH "${j}" trials)
+if(NOT n EQUAL 2)
+  message(FATAL_ERROR "eval grasps: ${n} trials, expected 2 (filter on and off)")
+endif()
+foreach(field category part completeness viewpoint_filter success failure_cause planning_time_s)
+  string(JSON v ERROR_VARIABLE e GET "${j}" trials 0 ${field})
+  if(e)
+    message(FATAL_ERROR "eval grasps: trials[0] lacks ${field}: ${e}")
+  endif()
+endforeach()
+if(NOT EXISTS ${W}/grasps.png)
+  message(FATAL_ERROR "eval grasps did not write the plot")
+endif()
+
+# demo: the README's main job writes the JSON result (with success) and the pictures.
+execute_process(COMMAND ${EXE} demo --out ${W}/demo RESULT_VARIABLE rc OUTPUT_VARIABLE out
+                ERROR_VARIABLE err)
+if(NOT (rc EQUAL 0 OR rc EQUAL 1) OR NOT EXISTS ${W}/demo/plan.json OR NOT EXISTS ${W}/demo/scene.json)
+  message(FATAL_ERROR "demo: exit ${rc}\n${out}\n${err}")
+endif()
+file(READ ${W}/demo/plan.json j)
+string(JSON success GET "${j}" success)
+message(STATUS "demo: success=${success}")
