@@ -10,6 +10,8 @@
 #include <gtest/gtest.h>
 #include <zlib.h>
 
+#include "test_support.hpp"
+
 namespace partgrasp::test {
 
 // A damaged copy of `good`: one to four random edits (a byte flipped to anything, a byte set to
@@ -36,21 +38,6 @@ std::string damage(const std::string& good, Rng& rng) {
     }
   }
   return bad;
-}
-
-// Runs `f`, expects an exception of type E and returns its what() ("" after a failure).
-template <class E, class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const E& e) {
-    return e.what();
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "threw the wrong exception type: " << e.what();
-    return "";
-  }
-  ADD_FAILURE() << "did not throw";
-  return "";
 }
 
 // Expects E whose message matches `pattern` (ECMAScript regex, searched).

@@ -50,18 +50,6 @@ UrdfLoadOptions tip_options() {
   return o;
 }
 
-template <class E>
-std::string message_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const E& e) {
-    return e.what();
-  } catch (const std::exception& e) {
-    return std::string("wrong exception type: ") + e.what();
-  }
-  return "no exception";
-}
-
 bool contains(const std::string& s, const std::string& part) {
   return s.find(part) != std::string::npos;
 }
@@ -108,7 +96,7 @@ TEST(UrdfRobot, ContinuousJointsGetFullTurnLimits) {
   EXPECT_EQ(robot.joints[1].lower, -2 * kPi);
   EXPECT_EQ(robot.joints[1].upper, 2 * kPi);
   EXPECT_EQ(robot.joints[1].max_velocity, 3);
-  const std::string msg = message_of<InvalidInput>(
+  const std::string msg = test::error_of<InvalidInput>(
       [] { parse_robot_urdf(small_urdf("continuous", ""), "c.urdf", tip_options()); });
   EXPECT_TRUE(contains(msg, "c.urdf: joint 'j2': no <limit>")) << msg;
 }
@@ -122,17 +110,17 @@ TEST(UrdfRobot, MalformedXmlIsAParseErrorNamingTheFile) {
     EXPECT_TRUE(contains(e.what(), "broken.urdf")) << e.what();
     EXPECT_TRUE(contains(e.what(), "not a valid URDF")) << e.what();
   }
-  EXPECT_TRUE(
-      contains(message_of<ParseError>([] { parse_robot_urdf("", "empty.urdf"); }), "empty.urdf"));
+  EXPECT_TRUE(contains(test::error_of<ParseError>([] { parse_robot_urdf("", "empty.urdf"); }),
+                       "empty.urdf"));
 }
 
 TEST(UrdfRobot, ElementErrorsNameTheElement) {
   const UrdfLoadOptions o = tip_options();
-  std::string msg =
-      message_of<InvalidInput>([&] { parse_robot_urdf(small_urdf("revolute", ""), "a.urdf", o); });
+  std::string msg = test::error_of<InvalidInput>(
+      [&] { parse_robot_urdf(small_urdf("revolute", ""), "a.urdf", o); });
   EXPECT_TRUE(contains(msg, "a.urdf: joint 'j2': revolute joint without <limit>")) << msg;
 
-  msg = message_of<InvalidInput>([&] {
+  msg = test::error_of<InvalidInput>([&] {
     parse_robot_urdf(
         small_urdf("revolute", R"(<limit lower="1" upper="-1" velocity="1" effort="1"/>)"),
         "b.urdf", o);
@@ -140,14 +128,14 @@ TEST(UrdfRobot, ElementErrorsNameTheElement) {
   EXPECT_TRUE(contains(msg, "b.urdf: joint 'j2'") && contains(msg, "expected finite lower < upper"))
       << msg;
 
-  msg = message_of<InvalidInput>([&] {
+  msg = test::error_of<InvalidInput>([&] {
     parse_robot_urdf(
         small_urdf("revolute", R"(<limit lower="-1" upper="1" velocity="0" effort="1"/>)"),
         "v.urdf", o);
   });
   EXPECT_TRUE(contains(msg, "v.urdf: joint 'j2'") && contains(msg, "velocity")) << msg;
 
-  msg = message_of<InvalidInput>([&] {
+  msg = test::error_of<InvalidInput>([&] {
     parse_robot_urdf(
         small_urdf("revolute", R"(<limit lower="-1" upper="2" velocity="1" effort="1"/>)",
                    R"(<mesh filename="package://arm/l2.stl"/>)"),
@@ -157,7 +145,7 @@ TEST(UrdfRobot, ElementErrorsNameTheElement) {
       contains(msg, "m.urdf: link 'l2': mesh collision geometry is not supported; use primitives"))
       << msg;
 
-  msg = message_of<InvalidInput>([&] {
+  msg = test::error_of<InvalidInput>([&] {
     parse_robot_urdf(
         small_urdf("prismatic", R"(<limit lower="0" upper="0.5" velocity="1" effort="1"/>)"),
         "p.urdf", o);
@@ -166,20 +154,20 @@ TEST(UrdfRobot, ElementErrorsNameTheElement) {
 
   UrdfLoadOptions unknown = o;
   unknown.tool_link = "gripper_tcp";
-  msg = message_of<InvalidInput>([&] { parse_robot_urdf(small_urdf(), "t.urdf", unknown); });
+  msg = test::error_of<InvalidInput>([&] { parse_robot_urdf(small_urdf(), "t.urdf", unknown); });
   EXPECT_TRUE(contains(msg, "t.urdf: tool link 'gripper_tcp' is not a link") &&
               contains(msg, "base, bracket, l1, l2, tip"))
       << msg;
 
   UrdfLoadOptions frozen = o;
   frozen.frozen_joint_positions["nope"] = 0.1;
-  msg = message_of<InvalidInput>([&] { parse_robot_urdf(small_urdf(), "f.urdf", frozen); });
+  msg = test::error_of<InvalidInput>([&] { parse_robot_urdf(small_urdf(), "f.urdf", frozen); });
   EXPECT_TRUE(contains(msg, "f.urdf: frozen joint 'nope'")) << msg;
 
   // A tool link whose chain has no revolute joint (the root itself).
   UrdfLoadOptions root_tool = o;
   root_tool.tool_link = "base";
-  msg = message_of<InvalidInput>([&] { parse_robot_urdf(small_urdf(), "r.urdf", root_tool); });
+  msg = test::error_of<InvalidInput>([&] { parse_robot_urdf(small_urdf(), "r.urdf", root_tool); });
   EXPECT_TRUE(contains(msg, "r.urdf: no revolute joint")) << msg;
 }
 
@@ -214,13 +202,14 @@ TEST(UrdfRobot, LoadFromFileAndMissingFile) {
   ASSERT_EQ(from_file.dof(), builtin.dof());
   const std::vector<double> q{0.1, -0.5, 1.0, 0.2, -0.3, 0.4};
   EXPECT_EQ(tool_pose(from_file, q).matrix(), tool_pose(builtin, q).matrix());
-  const std::string msg = message_of<ParseError>([&] { load_robot_urdf(dir / "absent.urdf", o); });
+  const std::string msg =
+      test::error_of<ParseError>([&] { load_robot_urdf(dir / "absent.urdf", o); });
   EXPECT_TRUE(contains(msg, "absent.urdf") && contains(msg, "cannot open")) << msg;
 }
 
 TEST(UrdfRobot, BuiltinUr5) {
   EXPECT_EQ(builtin_robot_names(), std::vector<std::string>{"ur5"});
-  const std::string msg = message_of<InvalidInput>([] { builtin_robot_urdf("kuka"); });
+  const std::string msg = test::error_of<InvalidInput>([] { builtin_robot_urdf("kuka"); });
   EXPECT_TRUE(contains(msg, "'kuka'") && contains(msg, "ur5")) << msg;
 
   const RobotModel robot = load_builtin_robot("ur5");
@@ -271,7 +260,7 @@ TEST(UrdfRobot, ExtraAllowedPairsByLinkName) {
   EXPECT_TRUE(collision_allowed(robot, 2, 6));
   o.allowed_collisions = {{"nope", "base_link"}};
   const std::string msg =
-      message_of<InvalidInput>([&] { parse_robot_urdf(builtin_robot_urdf("ur5"), "x", o); });
+      test::error_of<InvalidInput>([&] { parse_robot_urdf(builtin_robot_urdf("ur5"), "x", o); });
   EXPECT_TRUE(contains(msg, "'nope'")) << msg;
 }
 

@@ -72,18 +72,6 @@ Eigen::Matrix4d matrix_of(const json& j) {
   return m;
 }
 
-template <class E>
-std::string message_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const E& e) {
-    return e.what();
-  } catch (const std::exception& e) {
-    return std::string("wrong exception type: ") + e.what();
-  }
-  return "no exception";
-}
-
 bool contains(const std::string& s, const std::string& part) {
   return s.find(part) != std::string::npos;
 }
@@ -289,7 +277,7 @@ TEST(ViewerPage, ValidationNamesTheElement) {
   const auto message = [](const std::function<void(ViewerScene&)>& breakIt) {
     Fixture f;
     breakIt(f.scene);
-    return message_of<InvalidInput>([&] { viewer_scene_json(f.scene); });
+    return test::error_of<InvalidInput>([&] { viewer_scene_json(f.scene); });
   };
   const float nan = std::numeric_limits<float>::quiet_NaN();
 
@@ -361,7 +349,7 @@ std::string embedded_json(const std::string& page) {
 
 TEST(ViewerPage, NamesCannotEndTheScriptElement) {
   if (!viewer_available()) {
-    EXPECT_TRUE(contains(message_of<Unavailable>([] { viewer_page_html(ViewerScene{}); }),
+    EXPECT_TRUE(contains(test::error_of<Unavailable>([] { viewer_page_html(ViewerScene{}); }),
                          "PARTGRASP_WITH_VIEWER=OFF"));
     GTEST_SKIP() << "built without the viewer: only the Unavailable error is checked";
   }
@@ -389,7 +377,7 @@ TEST(ViewerPage, PageInlinesTheBundle) {
   if (!viewer_available()) {
     EXPECT_TRUE(viewer_bundle_js().empty());
     EXPECT_TRUE(
-        contains(message_of<Unavailable>([] { viewer_page_html(ViewerScene{}); }), "viewer"));
+        contains(test::error_of<Unavailable>([] { viewer_page_html(ViewerScene{}); }), "viewer"));
     test::TempDir dir("viewer-page");
     EXPECT_THROW(write_viewer_page(dir / "plan.html", ViewerScene{}), Unavailable);
     EXPECT_FALSE(std::filesystem::exists(dir / "plan.html"));

@@ -5,6 +5,8 @@
 #include <optional>
 #include <string>
 
+#include <gtest/gtest.h>
+
 namespace partgrasp::test {
 
 // ../shared/data/psb when it is present (or $PARTGRASP_SHARED_DIR/data/psb), else nullopt.
@@ -30,6 +32,22 @@ class TempDir {
 
 // Writes `text` to `path` as is (bytes).
 void write_text(const std::filesystem::path& path, const std::string& text);
+
+// Runs `f`, expects an exception of type E and returns its what() ("" after a failure: another
+// exception type, or none).
+template <class E, class F>
+std::string error_of(F&& f) {
+  try {
+    f();
+  } catch (const E& e) {
+    return e.what();
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "threw the wrong exception type: " << e.what();
+    return "";
+  }
+  ADD_FAILURE() << "did not throw";
+  return "";
+}
 
 }  // namespace partgrasp::test
 
