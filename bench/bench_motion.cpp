@@ -33,16 +33,6 @@ Eigen::Isometry3d translation(double x, double y, double z) {
   return X;
 }
 
-// The tool pointing straight down (approach −z_W), jaws closing along x_W, origin at p_W.
-Eigen::Isometry3d top_down(const Eigen::Vector3d& p_W) {
-  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  X.linear().col(0) = Eigen::Vector3d::UnitX();
-  X.linear().col(2) = -Eigen::Vector3d::UnitZ();
-  X.linear().col(1) = X.linear().col(2).cross(X.linear().col(0));
-  X.translation() = p_W;
-  return X;
-}
-
 struct Fixture {
   Scene scene;
   CollisionWorld world;
@@ -83,7 +73,7 @@ struct Fixture {
     world.set_robot(robot, X_WB);
 
     // Home: the tool 45 cm above the table centre, first collision-free IK solution.
-    for (const auto& q : solve_ik(robot, top_down({0, 0, h + 0.45}), X_WB))
+    for (const auto& q : solve_ik(robot, top_down_tool_pose({0, 0, h + 0.45}), X_WB))
       if (!world.in_collision(q)) {
         home = q;
         break;
@@ -94,7 +84,8 @@ struct Fixture {
       const double top = bounds(object.cloud).max.z();
       for (const double dx : {-0.05, 0.0, 0.05}) {
         std::vector<std::vector<double>> goals;
-        for (const auto& q : solve_ik(robot, top_down({c.x() + dx, c.y(), top + 0.12}), X_WB))
+        for (const auto& q :
+             solve_ik(robot, top_down_tool_pose({c.x() + dx, c.y(), top + 0.12}), X_WB))
           if (!world.in_collision(q)) goals.push_back(q);
         if (!goals.empty()) goal_sets.push_back(std::move(goals));
       }
@@ -106,13 +97,20 @@ const Fixture& fixture() {
   return f;
 }
 
-void BM_CollisionCheck(benchmark::State& state) {
-  const Fixture& f = fixture();
-  SplitMix64 rng(7);
-  std::vector<std::vector<double>> qs(1024, std::vector<double>(std::size_t(f.robot.dof())));
+// `count` joint vectors uniform within the robot's limits.
+std::vector<std::vector<double>> random_configurations(const RobotModel& robot, int count,
+                                                       std::uint64_t seed) {
+  SplitMix64 rng(seed);
+  std::vector<std::vector<double>> qs(std::size_t(count), std::vector<double>(robot.dof()));
   for (auto& q : qs)
-    for (int j = 0; j < f.robot.dof(); ++j)
-      q[j] = rng.uniform(f.robot.joints[j].lower, f.robot.joints[j].upper);
+    for (int j = 0; j < robot.dof(); ++j)
+      q[j] = rng.uniform(robot.joints[j].lower, robot.joints[j].upper);
+  return qs;
+}
+
+// Times in_collision over `qs`, cycled, and reports the rate and the colliding fraction.
+void time_collision_checks(benchmark::State& state, const Fixture& f,
+                           const std::vector<std::vector<double>>& qs) {
   std::size_t i = 0, colliding = 0, checks = 0;
   for (auto _ : state) {
     colliding += f.world.in_collision(qs[i++ % qs.size()]);
@@ -120,6 +118,11 @@ void BM_CollisionCheck(benchmark::State& state) {
   }
   state.counters["checks_per_s"] = benchmark::Counter(double(checks), benchmark::Counter::kIsRate);
   state.counters["colliding_fraction"] = double(colliding) / double(checks);
+}
+
+void BM_CollisionCheck(benchmark::State& state) {
+  const Fixture& f = fixture();
+  time_collision_checks(state, f, random_configurations(f.robot, 1024, 7));
   state.counters["octree_voxels"] = double(f.octree_voxels);
   state.counters["surfels"] = double(f.surfels);
 }
@@ -136,13 +139,7 @@ void BM_CollisionCheckNearHome(benchmark::State& state) {
   std::vector<std::vector<double>> qs(1024, f.home);
   for (auto& q : qs)
     for (double& v : q) v += rng.uniform(-0.3, 0.3);
-  std::size_t i = 0, colliding = 0, checks = 0;
-  for (auto _ : state) {
-    colliding += f.world.in_collision(qs[i++ % qs.size()]);
-    ++checks;
-  }
-  state.counters["checks_per_s"] = benchmark::Counter(double(checks), benchmark::Counter::kIsRate);
-  state.counters["colliding_fraction"] = double(colliding) / double(checks);
+  time_collision_checks(state, f, qs);
 }
 BENCHMARK(BM_CollisionCheckNearHome)->Unit(benchmark::kMicrosecond);
 
@@ -185,13 +182,8 @@ void BM_SolveIk(benchmark::State& state) {
   const RobotModel robot = load_builtin_robot("ur5");
   IkOptions options;
   options.method = state.range(0) == 0 ? IkMethod::analytic : IkMethod::numeric;
-  SplitMix64 rng(11);
   std::vector<Eigen::Isometry3d> goals;
-  for (int k = 0; k < 64; ++k) {
-    std::vector<double> q(6);
-    for (int i = 0; i < 6; ++i) q[i] = rng.uniform(robot.joints[i].lower, robot.joints[i].upper);
-    goals.push_back(tool_pose(robot, q));
-  }
+  for (const auto& q : random_configurations(robot, 64, 11)) goals.push_back(tool_pose(robot, q));
   std::size_t k = 0, solutions = 0;
   for (auto _ : state) {
     solutions +=

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
 #include <numbers>
 
 #include "partgrasp/engine/atomic_file.hpp"
@@ -26,16 +25,6 @@ namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-// The name's built-in robot, else a URDF file.
-RobotModel load(const std::string& name) {
-  for (const std::string& b : builtin_robot_names())
-    if (name == b) return load_builtin_robot(name);
-  if (!std::filesystem::exists(name))
-    throw InvalidInput("robot '" + name + "' is neither a built-in robot (" +
-                       builtin_robot_names().front() + ") nor a URDF file");
-  return load_robot_urdf(name);
-}
-
 void print_pose(const Eigen::Isometry3d& X) {
   const Eigen::Vector3d p = X.translation();
   // Roll-pitch-yaw about fixed x, y, z (R = Rz Ry Rx), as in scene files.
@@ -52,7 +41,7 @@ int run_robot(const RobotCommand::State& s) {
     write_atomically(s.export_path, [&](std::ostream& out) { out << text; });
     std::printf("wrote %s\n", s.export_path.c_str());
   }
-  const RobotModel robot = load(s.robot);
+  const RobotModel robot = load_robot(s.robot);
   std::printf("%s: %d joints, %zu links, reach %.3f m\n", robot.name.c_str(), robot.dof(),
               robot.links.size(), max_reach(robot));
   for (const RobotJoint& j : robot.joints)

@@ -10,13 +10,13 @@
 #include "motion_fixtures.hpp"
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/engine/random.hpp"
+#include "partgrasp/pipeline/motion/kinematics.hpp"
 #include "partgrasp/pipeline/perception/occupancy_map.hpp"
 
 namespace partgrasp {
 namespace {
 
 using test::planar_arm;
-using test::top_down;
 using test::translation;
 
 // One link: a box of `size` centred at the joint origin (the robot's pose comes from X_WB).

@@ -3,9 +3,11 @@
 
 #include <numbers>
 #include <string>
+#include <vector>
 
 #include <Eigen/Geometry>
 
+#include "partgrasp/engine/random.hpp"
 #include "partgrasp/pipeline/motion/robot_model.hpp"
 
 namespace partgrasp::test {
@@ -16,14 +18,17 @@ inline Eigen::Isometry3d translation(double x, double y, double z) {
   return X;
 }
 
-// The tool pointing straight down (approach −z_W), jaws closing along x_W, origin at p_W.
-inline Eigen::Isometry3d top_down(const Eigen::Vector3d& p_W) {
-  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  X.linear().col(0) = Eigen::Vector3d::UnitX();
-  X.linear().col(2) = -Eigen::Vector3d::UnitZ();
-  X.linear().col(1) = X.linear().col(2).cross(X.linear().col(0));
-  X.translation() = p_W;
-  return X;
+// max |A - B| over the 4×4 matrices: one number for "the same pose".
+inline double pose_distance(const Eigen::Isometry3d& A, const Eigen::Isometry3d& B) {
+  return (A.matrix() - B.matrix()).cwiseAbs().maxCoeff();
+}
+
+// Joint values uniform within the robot's limits.
+inline std::vector<double> random_q(const RobotModel& robot, SplitMix64& rng) {
+  std::vector<double> q(robot.dof());
+  for (int i = 0; i < robot.dof(); ++i)
+    q[i] = rng.uniform(robot.joints[i].lower, robot.joints[i].upper);
+  return q;
 }
 
 // A robot of `n` box links along x (length `length`, square section `width`), every joint about

@@ -8,6 +8,7 @@
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/engine/mesh_to_surfels.hpp"
 #include "partgrasp/pipeline/execution/executor.hpp"
+#include "partgrasp/pipeline/motion/kinematics.hpp"
 #include "partgrasp/pipeline/motion/urdf_robot.hpp"
 #include "partgrasp/pipeline/synth/scene_composer.hpp"
 #include "partgrasp/pipeline/synth/synth_dataset.hpp"
@@ -16,7 +17,6 @@ namespace partgrasp {
 namespace {
 
 using test::planar_arm;
-using test::top_down;
 using test::translation;
 
 SurfelCloud concat(const std::vector<const SurfelCloud*>& parts) {
@@ -67,7 +67,7 @@ struct Tabletop {
     Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();
     X_WB.translation() = Eigen::Vector3d(0, -0.5 * scene.table.size.y() - 0.15, h);
     world.set_robot(robot, X_WB);
-    for (const auto& q : solve_ik(robot, top_down({0, 0, h + 0.45}), X_WB))
+    for (const auto& q : solve_ik(robot, top_down_tool_pose({0, 0, h + 0.45}), X_WB))
       if (!world.in_collision(q)) {
         start = q;
         break;
@@ -119,7 +119,7 @@ TEST(GraspMotion, TheCupIsGraspedByItsHandleAndTheExecutorSaysSo) {
 TEST(GraspMotion, GraspsOutOfReachAreReportedNotThrown) {
   Tabletop t;
   GraspCandidate far;
-  far.X_WG = top_down({3.0, 0.0, 0.2});
+  far.X_WG = top_down_tool_pose({3.0, 0.0, 0.2});
   const std::vector<GraspCandidate> grasps = {far, far};
   const GraspMotion motion = plan_grasp_motion(t.world, t.start, grasps, t.cup);
   EXPECT_FALSE(motion.found());

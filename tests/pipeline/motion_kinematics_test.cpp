@@ -8,12 +8,16 @@
 #include <numbers>
 #include <vector>
 
+#include "motion_fixtures.hpp"
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/engine/random.hpp"
 #include "partgrasp/pipeline/motion/urdf_robot.hpp"
 
 namespace partgrasp {
 namespace {
+
+using test::pose_distance;
+using test::random_q;
 
 constexpr double kPi = std::numbers::pi;
 
@@ -47,17 +51,6 @@ Eigen::Isometry3d translation_z(double z) {
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
   X.translation().z() = z;
   return X;
-}
-
-double pose_distance(const Eigen::Isometry3d& A, const Eigen::Isometry3d& B) {
-  return (A.matrix() - B.matrix()).cwiseAbs().maxCoeff();
-}
-
-std::vector<double> random_q(const RobotModel& robot, SplitMix64& rng) {
-  std::vector<double> q(robot.dof());
-  for (int i = 0; i < robot.dof(); ++i)
-    q[i] = rng.uniform(robot.joints[i].lower, robot.joints[i].upper);
-  return q;
 }
 
 Eigen::Isometry3d some_base() {

@@ -9,12 +9,12 @@
 
 #include "motion_fixtures.hpp"
 #include "partgrasp/engine/error.hpp"
+#include "partgrasp/pipeline/motion/kinematics.hpp"
 
 namespace partgrasp {
 namespace {
 
 using test::planar_arm;
-using test::top_down;
 using test::translation;
 
 // A two-link arm (0.3 m + 0.3 m) and a wall block at x ∈ [0.45, 0.55], |y| <= 0.05: the

@@ -7,6 +7,7 @@
 #include <numbers>
 #include <vector>
 
+#include "motion_fixtures.hpp"
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/engine/random.hpp"
 #include "partgrasp/pipeline/motion/kinematics.hpp"
@@ -15,18 +16,10 @@
 namespace partgrasp {
 namespace {
 
+using test::pose_distance;
+using test::random_q;
+
 constexpr double kPi = std::numbers::pi;
-
-double pose_distance(const Eigen::Isometry3d& A, const Eigen::Isometry3d& B) {
-  return (A.matrix() - B.matrix()).cwiseAbs().maxCoeff();
-}
-
-std::vector<double> random_q(const RobotModel& robot, SplitMix64& rng) {
-  std::vector<double> q(robot.dof());
-  for (int i = 0; i < robot.dof(); ++i)
-    q[i] = rng.uniform(robot.joints[i].lower, robot.joints[i].upper);
-  return q;
-}
 
 IkOptions with_method(IkMethod method) {
   IkOptions options;

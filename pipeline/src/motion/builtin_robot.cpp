@@ -18,6 +18,8 @@
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/pipeline/motion/urdf_robot.hpp"
 
+#include <filesystem>
+
 namespace partgrasp {
 
 namespace {
@@ -180,6 +182,15 @@ RobotModel load_builtin_robot(std::string_view name) {
   RobotModel robot = parse_robot_urdf(text, "builtin:" + std::string(name), options);
   robot.name = std::string(name);
   return robot;
+}
+
+RobotModel load_robot(const std::string& name_or_path) {
+  for (const std::string& b : builtin_robot_names())
+    if (name_or_path == b) return load_builtin_robot(name_or_path);
+  if (!std::filesystem::exists(name_or_path))
+    throw InvalidInput("robot '" + name_or_path + "' is neither a built-in robot (" +
+                       builtin_robot_names().front() + ") nor a URDF file");
+  return load_robot_urdf(name_or_path);
 }
 
 }  // namespace partgrasp

@@ -242,6 +242,15 @@ Eigen::Matrix<double, 6, Eigen::Dynamic> tool_jacobian(const RobotModel& robot,
   return J;
 }
 
+Eigen::Isometry3d top_down_tool_pose(const Eigen::Vector3d& p_W) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear().col(0) = Eigen::Vector3d::UnitX();
+  X.linear().col(2) = -Eigen::Vector3d::UnitZ();
+  X.linear().col(1) = X.linear().col(2).cross(X.linear().col(0));
+  X.translation() = p_W;
+  return X;
+}
+
 Eigen::Matrix<double, 6, 1> pose_error(const Eigen::Isometry3d& X_WT,
                                        const Eigen::Isometry3d& X_WGoal) {
   Eigen::Matrix<double, 6, 1> e;

@@ -82,21 +82,6 @@ TableTop table_top(const Perception& p, const std::optional<Table>& table) {
   return t;
 }
 
-Eigen::Isometry3d top_down(const Eigen::Vector3d& p_W) {
-  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  X.linear().col(0) = Eigen::Vector3d::UnitX();
-  X.linear().col(2) = -Eigen::Vector3d::UnitZ();
-  X.linear().col(1) = X.linear().col(2).cross(X.linear().col(0));
-  X.translation() = p_W;
-  return X;
-}
-
-RobotModel load_robot(const std::string& name) {
-  for (const std::string& b : builtin_robot_names())
-    if (name == b) return load_builtin_robot(name);
-  return load_robot_urdf(name);
-}
-
 // "4896 hands: 3000 in unknown or occupied space, 1200 too few points, ..." (largest first).
 std::string rejection_summary(const GraspStats& s) {
   std::vector<std::pair<std::int64_t, std::string>> reasons = {
@@ -328,7 +313,7 @@ PipelineResult Pipeline::run(Perception perception, const GraspTask& task,
   r.start = o.start;
   if (r.start.empty()) {
     for (const auto& q :
-         solve_ik(r.robot, top_down({centre.x(), centre.y(), tt.height + 0.45}), r.X_WB))
+         solve_ik(r.robot, top_down_tool_pose({centre.x(), centre.y(), tt.height + 0.45}), r.X_WB))
       if (!world.in_collision(q)) {
         r.start = q;
         break;

@@ -29,6 +29,10 @@ Eigen::Matrix<double, 6, Eigen::Dynamic> tool_jacobian(
     const RobotModel& robot, std::span<const double> q,
     const Eigen::Isometry3d& X_WB = Eigen::Isometry3d::Identity());
 
+// The tool pointing straight down (approach z_T = −z_W), the jaws closing along x_W, its origin
+// at p_W: a top grasp, or the pipeline's home pose above the table.
+Eigen::Isometry3d top_down_tool_pose(const Eigen::Vector3d& p_W);
+
 // The pose error (6): goal position minus current (m, W) and the rotation vector (rad, W) that
 // turns the current orientation into the goal one, log(R_WGoal R_WT^T).
 Eigen::Matrix<double, 6, 1> pose_error(const Eigen::Isometry3d& X_WT,

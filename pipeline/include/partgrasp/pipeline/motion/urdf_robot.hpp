@@ -57,4 +57,9 @@ std::string builtin_robot_urdf(std::string_view name);
 // (tool link, gripper opening).
 RobotModel load_builtin_robot(std::string_view name);
 
+// A built-in robot by name, else a URDF file (what the CLI's robot arguments take). Throws
+// InvalidInput "robot 'X' is neither a built-in robot (ur5) nor a URDF file" when it is neither,
+// else what load_robot_urdf throws.
+RobotModel load_robot(const std::string& name_or_path);
+
 }  // namespace partgrasp
