@@ -5,8 +5,6 @@
 // and RRTConnect planning time from a home pose to pre-grasp poses above the objects.
 // `build/bench/bench_motion` (seed, robot and counts are printed as counters).
 #include <algorithm>
-#include <chrono>
-#include <numbers>
 
 #include <benchmark/benchmark.h>
 

@@ -18,6 +18,7 @@
 #include "partgrasp/engine/image_io.hpp"
 #include "partgrasp/engine/load_input.hpp"
 #include "partgrasp/engine/projector.hpp"
+#include "partgrasp/engine/stopwatch.hpp"
 #include "partgrasp/engine/threads.hpp"
 #include "partgrasp/engine/view_set.hpp"
 #include "partgrasp/pipeline/version.hpp"
@@ -85,8 +86,7 @@ int run_render(const RenderArgs& a) {
   po.back_face_culling = a.cull;
   const auto t0 = std::chrono::steady_clock::now();
   const ImageBatch batch = projector->project(in.cloud, cameras, po);
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double seconds = seconds_since(t0);
 
   const ViewColoring coloring = parse_coloring(a.coloring, in.cloud.has_labels());
   fs::create_directories(a.out);

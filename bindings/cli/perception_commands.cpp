@@ -3,9 +3,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
-#include <iostream>
 
-#include <unistd.h>
 #include <nlohmann/json.hpp>
 
 #include "partgrasp/engine/atomic_file.hpp"
@@ -93,10 +91,7 @@ int run_perceive(const PerceptionCommands::State& s) {
     const auto t0 = std::chrono::steady_clock::now();
     frames = simulate_scene_scan(*scene, fs::path(s.scene).parent_path(), sensor, s.completeness);
     scan_s = seconds_since(t0);
-    const Eigen::Vector2f half = 0.5f * scene->table.size.cast<float>();
-    const float top = float(scene->table.height);
-    options.octree.workspace_W = WorldBox{{-half.x() - 0.05f, -half.y() - 0.05f, top - 0.05f},
-                                          {half.x() + 0.05f, half.y() + 0.05f, top + 0.6f}};
+    options.octree.workspace_W = table_workspace(scene->table);
   } else if (!s.frames.empty()) {
     frames = read_depth_folder(s.frames);
     frames.resize(truncated_count(frames.size(), s.completeness));
@@ -104,10 +99,9 @@ int run_perceive(const PerceptionCommands::State& s) {
 
   Perception p;
   if (!s.cloud.empty()) {
-    std::vector<Eigen::Isometry3f> poses;
-    if (!s.poses.empty())
-      for (const StampedPose& sp : truncate_path(read_pose_file(s.poses), s.completeness))
-        poses.push_back(sp.X_WS.cast<float>());
+    const std::vector<Eigen::Isometry3f> poses = s.poses.empty()
+                                                     ? std::vector<Eigen::Isometry3f>{}
+                                                     : read_scan_poses(s.poses, s.completeness);
     p = perceive_cloud(read_cloud(s.cloud), poses, params, options);
   } else {
     p = perceive(frames, params, options);
@@ -141,9 +135,7 @@ int run_perceive(const PerceptionCommands::State& s) {
     SurfelCloud cloud = object.cloud;
     std::string category = "-", parts;
     if (dataset) {
-      std::vector<int> keep = object.views.accepted;
-      if (keep.empty())  // the filter left nothing: recognise with all of A, and say so
-        for (int k = 0; k < int(object.views.reason.size()); ++k) keep.push_back(k);
+      const std::vector<int> keep = object.views.recognition_views();
       j["recognized_with_all_views"] = object.views.accepted.empty();
       const TestViews views =
           make_partial_test_views(cloud, dataset->params, keep, s.query.backend);

@@ -2,11 +2,9 @@
 
 #include <chrono>
 #include <filesystem>
-#include <functional>
 #include <iostream>
 #include <sstream>
 
-#include <unistd.h>
 #include <nlohmann/json.hpp>
 
 #include "partgrasp/engine/atomic_file.hpp"

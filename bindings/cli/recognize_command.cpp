@@ -11,6 +11,7 @@
 #include "partgrasp/engine/cloud_io.hpp"
 #include "partgrasp/engine/image_io.hpp"
 #include "partgrasp/engine/preview.hpp"
+#include "partgrasp/engine/stopwatch.hpp"
 #include "partgrasp/pipeline/eval/recognition_eval.hpp"
 #include "partgrasp/pipeline/recognition/part_dataset.hpp"
 #include "partgrasp/pipeline/synth/scene.hpp"
@@ -91,8 +92,7 @@ int run_recognize(const RecognizeCommand::State& s) {
                          {"total", r.total_s}}}});
   }
   truth.label_set = predicted.label_set = parts;
-  const double total_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double total_s = seconds_since(t0);
   std::printf(
       "%d of %zu objects categorised right; %.2f %% of their points labelled right; %.2f s\n",
       correct, objects.size(),

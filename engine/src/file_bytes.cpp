@@ -260,6 +260,11 @@ std::string_view Tokens::rest() {
   return rest_;
 }
 
+std::string shortest_text(double value) {
+  char buf[32];
+  return std::string(buf, std::to_chars(buf, buf + sizeof buf, value).ptr);
+}
+
 std::string quote_token(std::string_view token) {
   constexpr std::size_t kMax = 40;
   std::string s = "'";

@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include "partgrasp/engine/builtin_shapes.hpp"
+#include "partgrasp/engine/convex_hull.hpp"
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/engine/mesh_io.hpp"
 #include "partgrasp/pipeline/synth/object_families.hpp"

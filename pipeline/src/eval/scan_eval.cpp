@@ -1,8 +1,6 @@
 #include "partgrasp/pipeline/eval/scan_eval.hpp"
 
-#include <algorithm>
 #include <chrono>
-#include <cmath>
 #include <cstdio>
 #include <sstream>
 
@@ -99,11 +97,7 @@ ScanEvalResult evaluate_scans(const ScanEvalOptions& options) {
     scan_s.push_back(seconds_since(t0));
 
     PerceptionOptions perception = options.perception;
-    // Crop the octree to the table and the space above it.
-    const Eigen::Vector2f half = 0.5f * scene.table.size.cast<float>();
-    const float top = float(scene.table.height);
-    perception.octree.workspace_W = WorldBox{{-half.x() - 0.05f, -half.y() - 0.05f, top - 0.05f},
-                                             {half.x() + 0.05f, half.y() + 0.05f, top + 0.6f}};
+    perception.octree.workspace_W = table_workspace(scene.table);
     for (std::size_t ci = 0; ci < options.completeness.size(); ++ci) {
       const std::size_t n = truncated_count(all.size(), options.completeness[ci]);
       const Perception p = perceive(std::span(all.data(), n), dataset.params, perception);
@@ -124,9 +118,12 @@ ScanEvalResult evaluate_scans(const ScanEvalOptions& options) {
               best = &object;
           if (!best) continue;
           ++level.found;
-          std::vector<int> keep = best->views.accepted;
-          if (filter == 1 || keep.empty()) {  // off, or the filter left nothing: all of A
-            if (filter == 0) ++level.no_views;
+          // Filter on: B, or all of A when the filter left nothing; off: all of A.
+          std::vector<int> keep;
+          if (filter == 0) {
+            if (best->views.accepted.empty()) ++level.no_views;
+            keep = best->views.recognition_views();
+          } else {
             keep.resize(best->views.reason.size());
             for (int k = 0; k < int(keep.size()); ++k) keep[k] = k;
           }

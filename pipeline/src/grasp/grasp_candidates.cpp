@@ -19,6 +19,7 @@
 
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/engine/random.hpp"
+#include "partgrasp/engine/stopwatch.hpp"
 #include "partgrasp/pipeline/perception/occupancy_map.hpp"
 
 namespace partgrasp {
@@ -551,7 +552,7 @@ std::vector<GraspCandidate> generate_grasps(const SurfelCloud& target, int targe
     }
     grasps = std::move(kept);
   }
-  total.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  total.seconds = seconds_since(start);
   if (stats != nullptr) *stats = total;
   return grasps;
 }

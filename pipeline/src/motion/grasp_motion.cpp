@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "partgrasp/engine/error.hpp"
+#include "partgrasp/engine/stopwatch.hpp"
 
 namespace partgrasp {
 
@@ -78,7 +79,7 @@ GraspMotion plan_grasp_motion(const CollisionWorld& world, std::span<const doubl
     out.trajectory = time_parameterize(
         out.waypoints, joint_limits(robot, options.velocity_scale, options.acceleration_scale));
   }
-  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  out.seconds = seconds_since(t0);
   return out;
 }
 

@@ -349,13 +349,10 @@ std::vector<std::vector<double>> numeric_solutions(const RobotModel& robot,
 
   SplitMix64 rng(options.seed, 0x1C);
   int random_used = 0;
+  // Each round: a batch of random seeds, then the flips of whatever they found (which may find
+  // more), until a batch finds nothing new after min_seeds draws or max_seeds are spent.
   while (true) {
     found_new = false;
-    while (!pending.empty()) {
-      Eigen::VectorXd q = std::move(pending.front());
-      pending.pop_front();
-      try_seed(std::move(q));
-    }
     if (random_used >= options.max_seeds) break;
     for (int k = 0; k < options.seed_batch && random_used < options.max_seeds; ++k, ++random_used) {
       Eigen::VectorXd q(n);

@@ -16,6 +16,7 @@
 #include <ompl/util/RandomNumbers.h>
 
 #include "partgrasp/engine/error.hpp"
+#include "partgrasp/engine/stopwatch.hpp"
 
 namespace partgrasp {
 
@@ -132,8 +133,7 @@ PlanResult plan_motion(const CollisionWorld& world, std::span<const double> star
   const auto finish = [&](PlanStatus status, std::string reason) {
     result.status = status;
     result.reason = std::move(reason);
-    result.planning_seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    result.planning_seconds = seconds_since(t0);
     result.collision_checks = world.check_count() - checks_before;
     return result;
   };

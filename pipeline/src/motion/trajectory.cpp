@@ -20,11 +20,6 @@ namespace {
 constexpr const char* kJsonFormat = "partgrasp-joint-trajectory";
 constexpr int kJsonVersion = 1;
 
-std::string number_text(double v) {
-  char buf[32];
-  return std::string(buf, std::to_chars(buf, buf + sizeof buf, v).ptr);
-}
-
 // The path parameter s(τ) ∈ [0, 1] of one segment at the fastest synchronised trapezoid: s'
 // at most `max_rate`, |s''| at most `max_accel` (both already divided by the joint travel).
 struct SegmentProfile {
@@ -76,10 +71,10 @@ void check_limits(const JointLimits& limits, std::size_t dof) {
     const double v = limits.max_velocity[j], a = limits.max_acceleration[j];
     if (!std::isfinite(v) || v <= 0)
       throw InvalidInput("time_parameterize: joint " + std::to_string(j) + " max_velocity " +
-                         number_text(v) + " rad/s, expected finite and > 0");
+                         shortest_text(v) + " rad/s, expected finite and > 0");
     if (!std::isfinite(a) || a <= 0)
       throw InvalidInput("time_parameterize: joint " + std::to_string(j) + " max_acceleration " +
-                         number_text(a) + " rad/s², expected finite and > 0");
+                         shortest_text(a) + " rad/s², expected finite and > 0");
   }
 }
 
@@ -101,18 +96,18 @@ std::string csv_name(const TimedTrajectory& t, int j) {
 JointLimits joint_limits(const RobotModel& robot, double velocity_scale,
                          double acceleration_scale) {
   if (!(velocity_scale > 0 && velocity_scale <= 1))
-    throw InvalidInput("joint_limits: velocity_scale " + number_text(velocity_scale) +
+    throw InvalidInput("joint_limits: velocity_scale " + shortest_text(velocity_scale) +
                        ", expected (0, 1]");
   if (!(acceleration_scale > 0 && acceleration_scale <= 1))
-    throw InvalidInput("joint_limits: acceleration_scale " + number_text(acceleration_scale) +
+    throw InvalidInput("joint_limits: acceleration_scale " + shortest_text(acceleration_scale) +
                        ", expected (0, 1]");
   JointLimits limits;
   for (const RobotJoint& j : robot.joints) {
     if (!(j.max_velocity > 0) || !(j.max_acceleration > 0) || !std::isfinite(j.max_velocity) ||
         !std::isfinite(j.max_acceleration))
       throw InvalidInput("joint_limits: robot '" + robot.name + "' joint '" + j.name +
-                         "': velocity " + number_text(j.max_velocity) + " rad/s, acceleration " +
-                         number_text(j.max_acceleration) + " rad/s², expected finite and > 0");
+                         "': velocity " + shortest_text(j.max_velocity) + " rad/s, acceleration " +
+                         shortest_text(j.max_acceleration) + " rad/s², expected finite and > 0");
     limits.max_velocity.push_back(velocity_scale * j.max_velocity);
     limits.max_acceleration.push_back(acceleration_scale * j.max_acceleration);
   }
@@ -140,7 +135,8 @@ TimedTrajectory time_parameterize(std::span<const std::vector<double>> waypoints
   check_limits(limits, dof);
   const double dt = options.sample_period;
   if (!std::isfinite(dt) || dt <= 0)
-    throw InvalidInput("time_parameterize: sample_period " + number_text(dt) + " s, expected > 0");
+    throw InvalidInput("time_parameterize: sample_period " + shortest_text(dt) +
+                       " s, expected > 0");
   if (!joint_names.empty() && joint_names.size() != dof)
     throw InvalidInput("time_parameterize: " + std::to_string(joint_names.size()) +
                        " joint names, expected " + std::to_string(dof) + " or none");
@@ -220,8 +216,8 @@ void validate(const TimedTrajectory& t, std::string_view what) {
     const std::string at = w + ": sample " + std::to_string(k) + ": ";
     if (!std::isfinite(t.times[k])) throw InvalidInput(at + "time is not finite");
     if (k > 0 && !(t.times[k] > t.times[k - 1]))
-      throw InvalidInput(at + "time " + number_text(t.times[k]) + " s, expected > the previous " +
-                         number_text(t.times[k - 1]) + " s");
+      throw InvalidInput(at + "time " + shortest_text(t.times[k]) + " s, expected > the previous " +
+                         shortest_text(t.times[k - 1]) + " s");
     if (t.positions[k].size() != dof || t.velocities[k].size() != dof)
       throw InvalidInput(at + std::to_string(t.positions[k].size()) + " positions and " +
                          std::to_string(t.velocities[k].size()) + " velocities, expected " +
@@ -269,7 +265,7 @@ void write_trajectory_json(const TimedTrajectory& t, const std::filesystem::path
   validate(t, path.string());
   const auto row = [](const std::vector<double>& values) {
     std::string s = "[";
-    for (std::size_t j = 0; j < values.size(); ++j) s += (j ? ", " : "") + number_text(values[j]);
+    for (std::size_t j = 0; j < values.size(); ++j) s += (j ? ", " : "") + shortest_text(values[j]);
     return s + "]";
   };
   std::string text = "{\n  \"format\": \"" + std::string(kJsonFormat) +
@@ -365,9 +361,9 @@ void write_trajectory_csv(const TimedTrajectory& t, const std::filesystem::path&
     out << '\n';
     std::string line;
     for (std::size_t k = 0; k < t.size(); ++k) {
-      line = number_text(t.times[k]);
-      for (int j = 0; j < dof; ++j) line += ',' + number_text(t.positions[k][j]);
-      for (int j = 0; j < dof; ++j) line += ',' + number_text(t.velocities[k][j]);
+      line = shortest_text(t.times[k]);
+      for (int j = 0; j < dof; ++j) line += ',' + shortest_text(t.positions[k][j]);
+      for (int j = 0; j < dof; ++j) line += ',' + shortest_text(t.velocities[k][j]);
       line += '\n';
       out << line;
     }
@@ -454,7 +450,7 @@ TimedTrajectory read_trajectory_csv(const std::filesystem::path& path) {
     if (!t.times.empty() && !(values[0] > t.times.back()))
       throw ParseError(file, line_number,
                        "time " + std::string(fields[0]) + " s, expected > the previous line's " +
-                           number_text(t.times.back()) + " s");
+                           shortest_text(t.times.back()) + " s");
     t.times.push_back(values[0]);
     t.positions.emplace_back(values.begin() + 1, values.begin() + 1 + std::ptrdiff_t(dof));
     t.velocities.emplace_back(values.begin() + 1 + std::ptrdiff_t(dof), values.end());

@@ -5,9 +5,7 @@
 #include <atomic>
 #include <bit>
 #include <cmath>
-#include <cstring>
 #include <iterator>
-#include <limits>
 #include <ostream>
 #include <sstream>
 #include <string>

@@ -51,6 +51,13 @@ void find_objects(Perception& p, std::span<const Eigen::Isometry3f> scan_poses,
 
 }  // namespace
 
+WorldBox table_workspace(const Table& table) {
+  const Eigen::Vector2f half = 0.5f * table.size.cast<float>();
+  const float top = float(table.height);
+  return WorldBox{{-half.x() - 0.05f, -half.y() - 0.05f, top - 0.05f},
+                  {half.x() + 0.05f, half.y() + 0.05f, top + 0.6f}};
+}
+
 Perception perceive(std::span<const DepthFrame> frames, const BishPaParams& params,
                     const PerceptionOptions& options) {
   Perception p;

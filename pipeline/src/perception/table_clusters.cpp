@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <array>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -16,14 +15,13 @@
 #include <tbb/parallel_for.h>
 #include <Eigen/Eigenvalues>
 
+#include "partgrasp/engine/convex_hull.hpp"
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/engine/random.hpp"
-#include "partgrasp/engine/stopwatch.hpp"
 
 namespace partgrasp {
 namespace {
 
-using Clock = std::chrono::steady_clock;
 void check_table_options(const TableOptions& o) {
   if (!std::isfinite(o.distance_threshold) || o.distance_threshold <= 0.f)
     throw InvalidInput("TableOptions.distance_threshold: " + std::to_string(o.distance_threshold) +
@@ -86,30 +84,6 @@ bool fit_plane(const SurfelCloud& scene, const std::vector<std::int32_t>& idx, E
   n = eig.eigenvectors().col(0).normalized();  // eigenvalues ascending
   d = -n.dot(mean);
   return n.allFinite();
-}
-
-// 2D convex hull (Andrew's monotone chain), counter-clockwise, no collinear points.
-std::vector<Eigen::Vector2d> convex_hull(std::vector<Eigen::Vector2d> pts) {
-  std::sort(pts.begin(), pts.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
-  });
-  pts.erase(std::unique(pts.begin(), pts.end()), pts.end());
-  if (pts.size() < 3) return pts;
-  auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-    return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
-  };
-  std::vector<Eigen::Vector2d> hull(2 * pts.size());
-  std::size_t k = 0;
-  for (std::size_t i = 0; i < pts.size(); ++i) {
-    while (k >= 2 && cross(hull[k - 2], hull[k - 1], pts[i]) <= 0) --k;
-    hull[k++] = pts[i];
-  }
-  for (std::size_t i = pts.size() - 1, t = k + 1; i > 0; --i) {
-    while (k >= t && cross(hull[k - 2], hull[k - 1], pts[i - 1]) <= 0) --k;
-    hull[k++] = pts[i - 1];
-  }
-  hull.resize(k - 1);
-  return hull;
 }
 
 }  // namespace
@@ -246,7 +220,6 @@ TableFit find_table(const SurfelCloud& scene, const TableOptions& o) {
 }
 
 ObjectClusters extract_objects(const SurfelCloud& scene, const ObjectOptions& o) {
-  const auto t_start = Clock::now();
   if (!std::isfinite(o.cluster_tolerance) || o.cluster_tolerance <= 0.f)
     throw InvalidInput("ObjectOptions.cluster_tolerance: " + std::to_string(o.cluster_tolerance) +
                        " m, expected a finite value > 0");
@@ -261,8 +234,6 @@ ObjectClusters extract_objects(const SurfelCloud& scene, const ObjectOptions& o)
 
   ObjectClusters out;
   out.table = find_table(scene, o.table);
-  out.timings.table_s = seconds_since(t_start);
-  const auto t_filter = Clock::now();
 
   const TablePlane& plane = out.table.plane;
   const Eigen::Vector3d n = plane.normal_W.cast<double>();
@@ -288,7 +259,7 @@ ObjectClusters extract_objects(const SurfelCloud& scene, const ObjectOptions& o)
       const Eigen::Vector3d p = scene.position(std::size_t(i)).cast<double>();
       uv.emplace_back(u.dot(p), v.dot(p));
     }
-    hull = convex_hull(std::move(uv));
+    hull = convex_hull_2d(std::move(uv));
   }
   auto inside_extent = [&](const Eigen::Vector3d& p) {
     if (!o.within_table_extent) return true;
@@ -345,8 +316,6 @@ ObjectClusters extract_objects(const SurfelCloud& scene, const ObjectOptions& o)
       centres->push_back(pcl::PointXYZ(float(c.x()), float(c.y()), float(c.z())));
     }
   }
-  out.timings.filter_s = seconds_since(t_filter);
-  const auto t_cluster = Clock::now();
 
   std::vector<std::int32_t> cluster_of_voxel(centres->size(), -1);
   int n_clusters = 0;
@@ -399,8 +368,6 @@ ObjectClusters extract_objects(const SurfelCloud& scene, const ObjectOptions& o)
     for (std::int32_t i : c.idx) keep[std::size_t(i)] = 0;
     out.indices.push_back(std::move(c.idx));
   }
-  out.timings.cluster_s = seconds_since(t_cluster);
-  out.timings.total_s = seconds_since(t_start);
   return out;
 }
 

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "partgrasp/engine/error.hpp"
+#include "partgrasp/engine/stopwatch.hpp"
 
 namespace partgrasp {
 namespace {
@@ -82,6 +83,13 @@ int ViewpointFilterResult::compatible_pose_count(int k) const {
     return 0;
   const auto first = stage.begin() + std::ptrdiff_t(k) * pose_count;
   return int(std::count(first, first + pose_count, std::uint8_t{4}));
+}
+
+std::vector<int> ViewpointFilterResult::recognition_views() const {
+  if (!accepted.empty()) return accepted;
+  std::vector<int> all(reason.size());
+  for (int k = 0; k < int(all.size()); ++k) all[k] = k;
+  return all;
 }
 
 ObjectSphere object_sphere(const SurfelCloud& object, float radius_scale) {
@@ -203,7 +211,7 @@ ViewpointFilterResult filter_viewpoints(std::span<const Camera> virtual_views,
                        : best == 2 ? ViewRejection::range
                                    : ViewRejection::occluded;
   }
-  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  result.seconds = seconds_since(start);
   return result;
 }
 

@@ -7,6 +7,7 @@
 #include <tbb/parallel_for.h>
 
 #include "partgrasp/engine/error.hpp"
+#include "partgrasp/engine/stopwatch.hpp"
 
 namespace partgrasp {
 
@@ -90,7 +91,7 @@ Categorization categorize(const PartDataset& ds, const TestViews& test,
   }
   // eq. (5): the least score; the first category (by name) on ties.
   out.category = int(std::min_element(out.scores.begin(), out.scores.end()) - out.scores.begin());
-  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  out.seconds = seconds_since(t0);
   return out;
 }
 

@@ -1,7 +1,6 @@
 #include "partgrasp/pipeline/scan/depth_folder.hpp"
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -65,13 +64,7 @@ std::size_t nearest_pose(const std::vector<StampedPose>& poses, double t) {
   return (t - poses[hi - 1].timestamp) <= (poses[hi].timestamp - t) ? hi - 1 : hi;
 }
 
-// The shortest text that reads back to the same double: "0.02", not "0.020000".
-std::string shortest(double v) {
-  char buf[32];
-  const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, end);
-}
-
+// A TUM timestamp: fixed, microseconds.
 std::string stamp_text(double t) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.6f", t);
@@ -99,7 +92,7 @@ std::vector<DepthFrame> read_depth_folder(const std::filesystem::path& dir, cons
         !(std::abs(poses[k].timestamp - e.timestamp) <= options.max_time_difference))
       throw ParseError(list_name, e.line,
                        e.file + ": no pose in " + gt_path.string() + " within " +
-                           shortest(options.max_time_difference) + " s of its timestamp " +
+                           shortest_text(options.max_time_difference) + " s of its timestamp " +
                            stamp_text(e.timestamp));
     const std::filesystem::path png = dir / e.file;
     const DepthImage16 img = read_depth_png(png);

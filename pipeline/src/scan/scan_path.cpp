@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <array>
-#include <charconv>
 #include <cmath>
 #include <numbers>
 #include <ostream>
@@ -15,24 +14,17 @@
 namespace partgrasp {
 namespace {
 
-// The shortest text that reads back to the same double (std::to_chars without a precision).
-std::string shortest(double v) {
-  std::array<char, 32> buf{};
-  const auto [end, ec] = std::to_chars(buf.data(), buf.data() + buf.size(), v);
-  return std::string(buf.data(), end);
-}
-
 [[noreturn]] void invalid(const std::string& what) {
   throw InvalidInput(what);
 }
 
 void check_finite(double v, const std::string& field) {
-  if (!std::isfinite(v)) invalid(field + ": " + shortest(v) + ", expected a finite number");
+  if (!std::isfinite(v)) invalid(field + ": " + shortest_text(v) + ", expected a finite number");
 }
 
 void check_elevation(double el, const std::string& field) {
   if (!std::isfinite(el) || !(el > 0.0) || !(el <= 90.0))
-    invalid(field + ": " + shortest(el) + " degrees, expected a finite number in (0, 90]");
+    invalid(field + ": " + shortest_text(el) + " degrees, expected a finite number in (0, 90]");
 }
 
 bool proper_rotation(const Eigen::Matrix3d& R) {
@@ -70,8 +62,8 @@ std::vector<StampedPose> parse_pose_text(std::string_view text, std::string_view
     if (!(q.norm() >= 1e-9))
       cursor.fail("quaternion (qx qy qz qw) has zero length, expected a unit quaternion");
     if (!poses.empty() && !(v[0] > poses.back().timestamp))
-      cursor.fail("timestamp " + shortest(v[0]) + " is not greater than the previous one (" +
-                  shortest(poses.back().timestamp) + ")");
+      cursor.fail("timestamp " + shortest_text(v[0]) + " is not greater than the previous one (" +
+                  shortest_text(poses.back().timestamp) + ")");
     StampedPose p;
     p.timestamp = v[0];
     p.X_WS.linear() = q.normalized().toRotationMatrix();
@@ -95,8 +87,9 @@ std::string pose_text(std::span<const StampedPose> poses) {
     const std::string where = "poses: pose " + std::to_string(i);
     check_finite(p.timestamp, where + ": timestamp");
     if (i > 0 && !(p.timestamp > poses[i - 1].timestamp))
-      invalid(where + ": timestamp " + shortest(p.timestamp) +
-              " is not greater than the previous one (" + shortest(poses[i - 1].timestamp) + ")");
+      invalid(where + ": timestamp " + shortest_text(p.timestamp) +
+              " is not greater than the previous one (" + shortest_text(poses[i - 1].timestamp) +
+              ")");
     const Eigen::Vector3d t = p.X_WS.translation();
     const Eigen::Matrix3d R = p.X_WS.linear();
     if (!t.allFinite() || !R.allFinite()) invalid(where + ": the pose has a non-finite entry");
@@ -106,9 +99,9 @@ std::string pose_text(std::span<const StampedPose> poses) {
     q.normalize();
     // q and -q are the same rotation; one sign makes files comparable line by line.
     if (q.w() < 0) q.coeffs() = -q.coeffs();
-    out << shortest(p.timestamp) << ' ' << shortest(t.x()) << ' ' << shortest(t.y()) << ' '
-        << shortest(t.z()) << ' ' << shortest(q.x()) << ' ' << shortest(q.y()) << ' '
-        << shortest(q.z()) << ' ' << shortest(q.w()) << '\n';
+    out << shortest_text(p.timestamp) << ' ' << shortest_text(t.x()) << ' ' << shortest_text(t.y())
+        << ' ' << shortest_text(t.z()) << ' ' << shortest_text(q.x()) << ' ' << shortest_text(q.y())
+        << ' ' << shortest_text(q.z()) << ' ' << shortest_text(q.w()) << '\n';
   }
   return out.str();
 }
@@ -122,7 +115,7 @@ std::vector<StampedPose> stamp_poses(std::span<const Eigen::Isometry3d> poses_WS
                                      double first_timestamp, double period) {
   check_finite(first_timestamp, "stamp_poses: first_timestamp");
   if (!std::isfinite(period) || !(period > 0))
-    invalid("stamp_poses: period " + shortest(period) + " s, expected a finite number > 0");
+    invalid("stamp_poses: period " + shortest_text(period) + " s, expected a finite number > 0");
   std::vector<StampedPose> out(poses_WS.size());
   for (std::size_t i = 0; i < poses_WS.size(); ++i) {
     out[i].timestamp = first_timestamp + double(i) * period;
@@ -131,19 +124,13 @@ std::vector<StampedPose> stamp_poses(std::span<const Eigen::Isometry3d> poses_WS
   return out;
 }
 
-std::vector<Eigen::Isometry3d> unstamp_poses(std::span<const StampedPose> poses) {
-  std::vector<Eigen::Isometry3d> out;
-  out.reserve(poses.size());
-  for (const StampedPose& p : poses) out.push_back(p.X_WS);
-  return out;
-}
-
 std::vector<Eigen::Isometry3d> arc_scan_path(const Eigen::Vector3d& centre, double distance,
                                              double elevation_deg, double start_deg, double end_deg,
                                              int count) {
   if (!centre.allFinite()) invalid("arc_scan_path: centre: expected 3 finite numbers");
   if (!std::isfinite(distance) || !(distance > 0))
-    invalid("arc_scan_path: distance: " + shortest(distance) + " m, expected a finite number > 0");
+    invalid("arc_scan_path: distance: " + shortest_text(distance) +
+            " m, expected a finite number > 0");
   check_elevation(elevation_deg, "arc_scan_path: elevation_deg");
   check_finite(start_deg, "arc_scan_path: start_deg");
   check_finite(end_deg, "arc_scan_path: end_deg");
@@ -198,7 +185,7 @@ std::vector<Eigen::Isometry3d> default_scan_path(const Scene& scene) {
 
 std::size_t truncated_count(std::size_t count, double completeness) {
   if (!(completeness > 0.0) || !(completeness <= 1.0))
-    invalid("truncate_path: completeness " + shortest(completeness) +
+    invalid("truncate_path: completeness " + shortest_text(completeness) +
             ", expected a number in (0, 1]");
   const double x = completeness * double(count);
   return std::min(count, std::size_t(std::ceil(x - 1e-9)));
@@ -213,6 +200,14 @@ std::vector<Eigen::Isometry3d> truncate_path(std::span<const Eigen::Isometry3d> 
 std::vector<StampedPose> truncate_path(std::span<const StampedPose> poses, double completeness) {
   const std::size_t n = truncated_count(poses.size(), completeness);
   return {poses.begin(), poses.begin() + std::ptrdiff_t(n)};
+}
+
+std::vector<Eigen::Isometry3f> read_scan_poses(const std::filesystem::path& path,
+                                               double completeness) {
+  std::vector<Eigen::Isometry3f> poses;
+  for (const StampedPose& sp : truncate_path(read_pose_file(path), completeness))
+    poses.push_back(sp.X_WS.cast<float>());
+  return poses;
 }
 
 }  // namespace partgrasp

@@ -9,6 +9,7 @@
 
 #include <Eigen/Geometry>
 
+#include "partgrasp/engine/convex_hull.hpp"
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/engine/random.hpp"
 #include "partgrasp/pipeline/synth/object_families.hpp"
@@ -22,10 +23,6 @@ std::string metres(double v) {
   std::ostringstream s;
   s << v;
   return s.str();
-}
-
-double cross(const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-  return (a - o).x() * (b - o).y() - (a - o).y() * (b - o).x();
 }
 
 // The largest gap between the projections of `a` and `b` on the outward edge normals of `a`
@@ -73,26 +70,6 @@ void check_options(const ComposeOptions& o, const std::vector<std::string>& know
 }
 
 }  // namespace
-
-std::vector<Eigen::Vector2d> convex_hull_2d(std::vector<Eigen::Vector2d> points) {
-  std::sort(points.begin(), points.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
-  });
-  points.erase(std::unique(points.begin(), points.end()), points.end());
-  if (points.size() < 3) return points;
-  std::vector<Eigen::Vector2d> hull(2 * points.size());
-  std::size_t k = 0;
-  for (const Eigen::Vector2d& p : points) {  // lower chain
-    while (k >= 2 && cross(hull[k - 2], hull[k - 1], p) <= 0) --k;
-    hull[k++] = p;
-  }
-  for (std::size_t i = points.size() - 1, lower = k + 1; i-- > 0;) {  // upper chain
-    while (k >= lower && cross(hull[k - 2], hull[k - 1], points[i]) <= 0) --k;
-    hull[k++] = points[i];
-  }
-  hull.resize(k - 1);  // the last point is the first
-  return hull;
-}
 
 Scene compose_scene(const ComposeOptions& options) {
   const std::vector<std::string> known = synth_categories();

@@ -108,6 +108,10 @@ bool parse_number(std::string_view token, T& value) {
   return ec == std::errc() && end == last;
 }
 
+// The shortest text that parse_number reads back to the same double (std::to_chars): what the
+// text writers (pose files, trajectories, timestamps) write.
+std::string shortest_text(double value);
+
 // A short, quoted, printable rendering of a token for error messages ("'abc'", cut at 40 chars).
 std::string quote_token(std::string_view token);
 

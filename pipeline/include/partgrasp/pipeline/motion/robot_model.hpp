@@ -7,8 +7,6 @@
 #pragma once
 
 #include <array>
-#include <filesystem>
-#include <memory>
 #include <span>
 #include <string>
 #include <string_view>

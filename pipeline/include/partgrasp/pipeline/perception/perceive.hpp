@@ -16,6 +16,7 @@
 #include "partgrasp/pipeline/perception/viewpoint_filter.hpp"
 #include "partgrasp/pipeline/recognition/bish_pa_params.hpp"
 #include "partgrasp/pipeline/scan/depth_frame.hpp"
+#include "partgrasp/pipeline/synth/scene.hpp"
 
 namespace partgrasp {
 
@@ -54,6 +55,10 @@ struct Perception {
     double fusion = 0, octree = 0, clusters = 0, viewpoint_filter = 0, occluders = 0;
   } times;
 };
+
+// The octree workspace for a scene's table: the table top grown by 5 cm on every side, from 5 cm
+// below its top to 60 cm above it (where objects and grasp approaches are).
+WorldBox table_workspace(const Table& table);
 
 // Runs the stages on `frames` (their X_WC are the scan path P for the filter). `params` gives
 // the view set A. Throws what the stages throw: InvalidInput for bad frames, NoSolution when no

@@ -80,9 +80,6 @@ struct ObjectClusters {
   // `indices`. Clusters are sorted by surfel count (descending), then by centroid x, y, z.
   std::vector<SurfelCloud> clusters;
   std::vector<std::vector<std::int32_t>> indices;  // into the scene, ascending per cluster
-  struct Timings {
-    double table_s = 0, filter_s = 0, cluster_s = 0, total_s = 0;  // wall-clock seconds
-  } timings;
 };
 
 // find_table(), then the surfels above the table (see ObjectOptions), voxelised, split into

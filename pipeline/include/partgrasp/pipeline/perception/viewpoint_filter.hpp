@@ -98,6 +98,9 @@ struct ViewpointFilterResult {
 
   // The number of poses view k is compatible with.
   int compatible_pose_count(int k) const;
+  // The views recognition projects the cluster into: B, or all of A when the filter left
+  // nothing (a cluster is still recognised, with every view, rather than dropped).
+  std::vector<int> recognition_views() const;
 };
 
 // Filters `virtual_views` (cameras looking at the object, OpenCV axes) against the scan poses

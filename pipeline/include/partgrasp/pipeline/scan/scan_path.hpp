@@ -56,9 +56,6 @@ void write_pose_file(const std::filesystem::path& path, std::span<const StampedP
 std::vector<StampedPose> stamp_poses(std::span<const Eigen::Isometry3d> poses_WS,
                                      double first_timestamp = 0.0, double period = 1.0 / 30.0);
 
-// The poses of stamped poses, in order.
-std::vector<Eigen::Isometry3d> unstamp_poses(std::span<const StampedPose> poses);
-
 // ---- Generated paths ----
 
 // `count` poses on a horizontal arc around `centre`, all at `distance` from it and at
@@ -101,5 +98,10 @@ std::size_t truncated_count(std::size_t count, double completeness);
 std::vector<Eigen::Isometry3d> truncate_path(std::span<const Eigen::Isometry3d> poses,
                                              double completeness);
 std::vector<StampedPose> truncate_path(std::span<const StampedPose> poses, double completeness);
+
+// The scan path of a recorded cloud, for the viewpoint filter: the pose file's first
+// truncated_count(N, completeness) poses X_WS, as floats. Throws what read_pose_file throws.
+std::vector<Eigen::Isometry3f> read_scan_poses(const std::filesystem::path& path,
+                                               double completeness = 1.0);
 
 }  // namespace partgrasp

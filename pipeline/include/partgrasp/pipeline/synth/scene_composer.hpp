@@ -46,8 +46,4 @@ struct ComposeOptions {
 // object i cannot be placed after max_tries attempts, saying how many objects were placed.
 Scene compose_scene(const ComposeOptions& options);
 
-// The convex hull of points in the plane, counter-clockwise, without collinear points
-// (Andrew's monotone chain). Fewer than 3 distinct points give those points.
-std::vector<Eigen::Vector2d> convex_hull_2d(std::vector<Eigen::Vector2d> points);
-
 }  // namespace partgrasp
