@@ -141,10 +141,9 @@ int run_plan(const PlanCommands::State& s) {
     r = pipeline.run(frames, task);
   } else {
     input = s.cloud;
-    std::vector<Eigen::Isometry3f> poses;
-    if (!s.poses.empty())
-      for (const StampedPose& sp : truncate_path(read_pose_file(s.poses), s.completeness))
-        poses.push_back(sp.X_WS.cast<float>());
+    const std::vector<Eigen::Isometry3f> poses = s.poses.empty()
+                                                     ? std::vector<Eigen::Isometry3f>{}
+                                                     : read_scan_poses(s.poses, s.completeness);
     r = pipeline.run(read_cloud(s.cloud), poses, task);
   }
   return report(*r, o, input, s.out);
@@ -164,9 +163,7 @@ int run_demo(const PlanCommands::State& s) {
               scene.objects[1].name.c_str(), scene.table.size.x(), scene.table.size.y(),
               (out / "scene.json").string().c_str());
   const PartDataset dataset = dataset_for("");
-  PlanCommands::State plan = s;
-  plan.completeness = 1.0;
-  const PipelineOptions o = pipeline_options(plan);
+  const PipelineOptions o = pipeline_options(s);  // `plan`'s options are not parsed: defaults
   const PipelineResult r = Pipeline(dataset, o).run(scene, out, {"cup", "handle"});
   return report(r, o, (out / "scene.json").string(), out);
 }
@@ -181,9 +178,7 @@ int run_eval_grasps(const PlanCommands::State& s) {
   o.completeness = s.levels;
   o.seed = s.seed;
   o.train_per_category = s.train_per_category;
-  o.pipeline.categorize = s.query.categorize();
-  o.pipeline.segment = s.query.segment();
-  o.pipeline.backend = s.query.backend;
+  o.pipeline = pipeline_options(s);  // completeness and the filter are set per trial
   o.progress = progress_line("trials");
   const GraspEvalResult r = evaluate_grasps(o);
   if (!s.plot.empty()) write_png(s.plot, grasp_eval_plot(o, r));

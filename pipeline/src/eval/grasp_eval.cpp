@@ -14,6 +14,8 @@
 #include "partgrasp/engine/stopwatch.hpp"
 #include "partgrasp/pipeline/eval/recognition_eval.hpp"
 #include "partgrasp/pipeline/recognition/bish_pa_params.hpp"
+#include "partgrasp/pipeline/scan/scan_path.hpp"
+#include "partgrasp/pipeline/scan/scan_simulator.hpp"
 #include "partgrasp/pipeline/synth/object_families.hpp"
 #include "partgrasp/pipeline/synth/scene_composer.hpp"
 #include "partgrasp/pipeline/synth/synth_dataset.hpp"
@@ -47,16 +49,18 @@ void check_options(const GraspEvalOptions& o) {
 struct Group {
   double completeness;
   bool filter;
+  std::vector<const GraspTrial*> members;
   int successes = 0;
   std::map<std::string, int> failures;
 };
 std::vector<Group> groups(const GraspEvalOptions& o, const GraspEvalResult& r) {
   std::vector<Group> out;
   for (bool f : o.viewpoint_filter)
-    for (double c : o.completeness) out.push_back({c, f, 0, {}});
+    for (double c : o.completeness) out.push_back({c, f, {}, 0, {}});
   for (const GraspTrial& t : r.trials)
     for (Group& g : out)
       if (g.completeness == t.completeness && g.filter == t.viewpoint_filter) {
+        g.members.push_back(&t);
         if (t.success)
           ++g.successes;
         else
@@ -75,23 +79,13 @@ std::vector<std::string> causes(const GraspEvalResult& r) {
 }
 
 nlohmann::json stage_medians(const std::vector<const GraspTrial*>& trials) {
-  auto median = [&](double PipelineTimes::*field) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const PipelineTimeRow& row : pipeline_time_rows()) {
     std::vector<double> v;
-    for (const GraspTrial* t : trials) v.push_back(t->times.*field);
-    return v.empty() ? 0.0 : percentile(v, 0.5);
-  };
-  return {{"scan", median(&PipelineTimes::scan)},
-          {"fusion", median(&PipelineTimes::fusion)},
-          {"octree", median(&PipelineTimes::octree)},
-          {"clusters", median(&PipelineTimes::clusters)},
-          {"viewpoint_filter", median(&PipelineTimes::viewpoint_filter)},
-          {"categorize", median(&PipelineTimes::categorize)},
-          {"segment", median(&PipelineTimes::segment)},
-          {"grasps", median(&PipelineTimes::grasps)},
-          {"motion", median(&PipelineTimes::motion)},
-          {"execute", median(&PipelineTimes::execute)},
-          {"planning", median(&PipelineTimes::planning)},
-          {"total", median(&PipelineTimes::total)}};
+    for (const GraspTrial* t : trials) v.push_back(t->times.*row.seconds);
+    j[row.key] = v.empty() ? 0.0 : percentile(v, 0.5);
+  }
+  return j;
 }
 
 std::string percent_label(double c) {
@@ -129,13 +123,24 @@ GraspEvalResult evaluate_grasps(const GraspEvalOptions& options) {
       const std::string other = others[rng.next() % others.size()];
       co.categories = {task.category, other};
       const Scene scene = compose_scene(co);
+      // One scan and one ground truth per scene: a shorter scan is the full one's first frames
+      // (each frame's noise depends only on its index), so every level plans on a prefix.
+      const auto t_scan = std::chrono::steady_clock::now();
+      const std::vector<DepthFrame> frames =
+          simulate_scene_scan(scene, ".", options.pipeline.sensor, 1.0);
+      const double scan_s = seconds_since(t_scan);
+      const std::vector<TruthObject> truth = scene_truth_objects(scene, ".");
       for (bool filter : options.viewpoint_filter) {
         for (double completeness : options.completeness) {
           PipelineOptions po = options.pipeline;
           po.completeness = completeness;
           po.perception.viewpoint_filter = filter;
           po.progress = nullptr;
-          const PipelineResult r = Pipeline(dataset, po).run(scene, ".", task);
+          PipelineResult r = Pipeline(dataset, po).run(frames, task, truth, scene.table);
+          // The scan's time, for the frames this trial used.
+          r.times.scan =
+              scan_s * double(truncated_count(frames.size(), completeness)) / double(frames.size());
+          r.times.total += r.times.scan;
           GraspTrial t;
           t.category = task.category;
           t.part = task.part;
@@ -147,7 +152,6 @@ GraspEvalResult evaluate_grasps(const GraspEvalOptions& options) {
           t.success = r.success();
           t.failure_cause = r.failure_cause;
           t.detail = r.detail;
-          t.planning_time_s = r.times.planning;
           t.times = r.times;
           result.trials.push_back(std::move(t));
           if (options.progress) options.progress(++done, total);
@@ -175,22 +179,19 @@ std::string grasp_eval_json(const GraspEvalOptions& o, const GraspEvalResult& r)
          {"success", t.success},
          {"failure_cause", t.success ? nlohmann::json(nullptr) : nlohmann::json(t.failure_cause)},
          {"detail", t.detail},
-         {"planning_time_s", t.planning_time_s},
+         {"planning_time_s", t.times.planning},
          {"total_time_s", t.times.total}});
   }
   nlohmann::json summary = nlohmann::json::array();
   for (const Group& g : groups(o, r)) {
     nlohmann::json f = nlohmann::json::object();
     for (const auto& [cause, n] : g.failures) f[cause] = n;
-    std::vector<const GraspTrial*> members;
-    for (const GraspTrial& t : r.trials)
-      if (t.completeness == g.completeness && t.viewpoint_filter == g.filter) members.push_back(&t);
     summary.push_back({{"completeness", g.completeness},
                        {"viewpoint_filter", g.filter},
-                       {"trials", members.size()},
+                       {"trials", g.members.size()},
                        {"successes", g.successes},
                        {"failures", f},
-                       {"stage_medians_s", stage_medians(members)}});
+                       {"stage_medians_s", stage_medians(g.members)}});
   }
   nlohmann::json tasks = nlohmann::json::array();
   for (const GraspTask& t : o.tasks) tasks.push_back(t.category + ":" + t.part);
@@ -220,13 +221,8 @@ std::string grasp_eval_markdown(const GraspEvalOptions& o, const GraspEvalResult
   for (std::size_t i = 0; i < cs.size(); ++i) md << "---|";
   md << "\n";
   for (const Group& g : groups(o, r)) {
-    const int n = g.successes + [&] {
-      int k = 0;
-      for (const auto& [c, m] : g.failures) k += m;
-      return k;
-    }();
-    md << "| " << (g.filter ? "on" : "off") << " | " << percent_label(g.completeness) << " | " << n
-       << " | " << g.successes << " |";
+    md << "| " << (g.filter ? "on" : "off") << " | " << percent_label(g.completeness) << " | "
+       << g.members.size() << " | " << g.successes << " |";
     for (const std::string& c : cs) {
       const auto it = g.failures.find(c);
       md << " " << (it == g.failures.end() ? 0 : it->second) << " |";
@@ -234,7 +230,7 @@ std::string grasp_eval_markdown(const GraspEvalOptions& o, const GraspEvalResult
     md << "\n";
   }
   std::vector<double> planning;
-  for (const GraspTrial& t : r.trials) planning.push_back(t.planning_time_s);
+  for (const GraspTrial& t : r.trials) planning.push_back(t.times.planning);
   char buf[128];
   std::snprintf(buf, sizeof buf,
                 "\nPlanning (clusters to motion plan): median %.3f s over %zu trials.\n",
@@ -247,11 +243,7 @@ RgbImage grasp_eval_plot(const GraspEvalOptions& o, const GraspEvalResult& r) {
   const std::vector<Group> gs = groups(o, r);
   const std::vector<std::string> cs = causes(r);
   int max_n = 1;
-  for (const Group& g : gs) {
-    int n = g.successes;
-    for (const auto& [c, m] : g.failures) n += m;
-    max_n = std::max(max_n, n);
-  }
+  for (const Group& g : gs) max_n = std::max(max_n, int(g.members.size()));
   const int width = 120 + 70 * int(gs.size()) + 220, height = 420;
   const int left = 60, bottom = 360, top = 40, bar = 40, step = 70;
   cv::Mat img(height, width, CV_8UC3, cv::Scalar(255, 255, 255));

@@ -3,42 +3,38 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <numeric>
 
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/engine/stopwatch.hpp"
 #include "partgrasp/pipeline/motion/kinematics.hpp"
 #include "partgrasp/pipeline/motion/urdf_robot.hpp"
 #include "partgrasp/pipeline/recognition/test_views.hpp"
+#include "partgrasp/pipeline/scan/scan_path.hpp"
 #include "partgrasp/pipeline/scan/scan_simulator.hpp"
 #include "partgrasp/pipeline/synth/synth_dataset.hpp"
 
 namespace partgrasp {
 
+std::span<const PipelineTimeRow> pipeline_time_rows() {
+  // The stages in PipelineStage order, then the two sums.
+  static constexpr PipelineTimeRow rows[] = {
+      {"scan", "scan (simulated)", &PipelineTimes::scan},
+      {"fusion", "fusion", &PipelineTimes::fusion},
+      {"octree", "octree", &PipelineTimes::octree},
+      {"clusters", "clusters", &PipelineTimes::clusters},
+      {"viewpoint_filter", "viewpoint filter", &PipelineTimes::viewpoint_filter},
+      {"categorize", "categorize", &PipelineTimes::categorize},
+      {"segment", "segment", &PipelineTimes::segment},
+      {"grasps", "grasps", &PipelineTimes::grasps},
+      {"motion", "motion", &PipelineTimes::motion},
+      {"execute", "execute", &PipelineTimes::execute},
+      {"planning", "planning", &PipelineTimes::planning},
+      {"total", "total", &PipelineTimes::total}};
+  return rows;
+}
+
 std::string_view to_string(PipelineStage stage) {
-  switch (stage) {
-    case PipelineStage::scan:
-      return "scan";
-    case PipelineStage::fusion:
-      return "fusion";
-    case PipelineStage::octree:
-      return "octree";
-    case PipelineStage::clusters:
-      return "clusters";
-    case PipelineStage::viewpoint_filter:
-      return "viewpoint_filter";
-    case PipelineStage::categorize:
-      return "categorize";
-    case PipelineStage::segment:
-      return "segment";
-    case PipelineStage::grasps:
-      return "grasps";
-    case PipelineStage::motion:
-      return "motion";
-    case PipelineStage::execute:
-      return "execute";
-  }
-  return "?";
+  return pipeline_time_rows()[std::size_t(stage)].key;
 }
 
 namespace {
@@ -118,7 +114,7 @@ Pipeline::Pipeline(const PartDataset& dataset, PipelineOptions options)
   if (!(options_.obstacle_height > 0)) throw InvalidInput("pipeline: obstacle_height must be > 0");
 }
 
-void Pipeline::check_task(const GraspTask& task) const {
+Pipeline::TaskLabels Pipeline::check_task(const GraspTask& task) const {
   std::vector<std::string> categories;
   for (const DatasetCategory& c : dataset_.categories) categories.push_back(c.name);
   const int c = dataset_.find_category(task.category);
@@ -127,22 +123,17 @@ void Pipeline::check_task(const GraspTask& task) const {
                        task.category + "' (the dataset has " + join(categories) + ")");
   }
   const std::vector<std::string>& parts = dataset_.categories[c].labels;
-  if (std::find(parts.begin(), parts.end(), task.part) == parts.end()) {
+  const auto it = std::find(parts.begin(), parts.end(), task.part);
+  if (it == parts.end()) {
     throw InvalidInput("task '" + task.category + ":" + task.part + "': category '" +
                        task.category + "' has no part '" + task.part +
                        "' (its parts: " + join(parts) + ")");
   }
+  return {c, int(it - parts.begin())};
 }
 
-PipelineResult Pipeline::run(const Scene& scene, const std::filesystem::path& scene_dir,
-                             const GraspTask& task) const {
-  check_task(task);
-  const auto t0 = Clock::now();
-  if (options_.progress) options_.progress({PipelineStage::scan, "simulating the scan"});
-  const std::vector<DepthFrame> frames =
-      simulate_scene_scan(scene, scene_dir, options_.sensor, options_.completeness);
-  const double scan_s = seconds_since(t0);
-
+std::vector<TruthObject> scene_truth_objects(const Scene& scene,
+                                             const std::filesystem::path& scene_dir) {
   std::vector<TruthObject> truth;
   for (const LabelledCloud& c : scene_object_clouds(scene, scene_dir)) {
     TruthObject t{c.category, c.cloud};
@@ -150,48 +141,65 @@ PipelineResult Pipeline::run(const Scene& scene, const std::filesystem::path& sc
     for (const std::string& name : c.label_names) t.cloud.label_set.add(name);
     truth.push_back(std::move(t));
   }
-  PerceptionOptions po = options_.perception;
-  const Eigen::Vector2f half = 0.5f * scene.table.size.cast<float>();
-  const float top = float(scene.table.height);
-  po.octree.workspace_W = WorldBox{{-half.x() - 0.05f, -half.y() - 0.05f, top - 0.05f},
-                                   {half.x() + 0.05f, half.y() + 0.05f, top + 0.6f}};
-  if (options_.progress)
-    options_.progress({PipelineStage::fusion, std::to_string(frames.size()) + " frames"});
-  Perception p = perceive(frames, dataset_.params, po);
-  PipelineResult r = run(std::move(p), task, std::move(truth), scene.table);
+  return truth;
+}
+
+PipelineResult Pipeline::run(const Scene& scene, const std::filesystem::path& scene_dir,
+                             const GraspTask& task) const {
+  const TaskLabels labels = check_task(task);
+  const auto t0 = Clock::now();
+  if (options_.progress) options_.progress({PipelineStage::scan, "simulating the scan"});
+  const std::vector<DepthFrame> frames =
+      simulate_scene_scan(scene, scene_dir, options_.sensor, options_.completeness);
+  const double scan_s = seconds_since(t0);
+  PipelineResult r =
+      perceive_and_plan(frames, task, labels, scene_truth_objects(scene, scene_dir), scene.table);
   r.times.scan = scan_s;
   r.times.total = seconds_since(t0);
   return r;
 }
 
-PipelineResult Pipeline::run(std::span<const DepthFrame> frames, const GraspTask& task) const {
-  check_task(task);
+PipelineResult Pipeline::run(std::span<const DepthFrame> frames, const GraspTask& task,
+                             std::vector<TruthObject> truth, std::optional<Table> table) const {
+  const TaskLabels labels = check_task(task);
   const auto t0 = Clock::now();
-  const std::size_t n =
-      std::max<std::size_t>(1, std::size_t(std::ceil(options_.completeness * frames.size())));
-  if (options_.progress) options_.progress({PipelineStage::fusion, std::to_string(n) + " frames"});
-  Perception p =
-      perceive(frames.first(std::min(n, frames.size())), dataset_.params, options_.perception);
-  PipelineResult r = run(std::move(p), task);
+  PipelineResult r =
+      perceive_and_plan(frames.first(truncated_count(frames.size(), options_.completeness)), task,
+                        labels, std::move(truth), table);
   r.times.total = seconds_since(t0);
   return r;
 }
 
 PipelineResult Pipeline::run(SurfelCloud scene_cloud, std::span<const Eigen::Isometry3f> scan_poses,
                              const GraspTask& task) const {
-  check_task(task);
+  const TaskLabels labels = check_task(task);
   const auto t0 = Clock::now();
   if (options_.progress) options_.progress({PipelineStage::clusters, "a ready scene cloud"});
   Perception p =
       perceive_cloud(std::move(scene_cloud), scan_poses, dataset_.params, options_.perception);
-  PipelineResult r = run(std::move(p), task);
+  PipelineResult r = plan(std::move(p), task, labels, {}, std::nullopt);
   r.times.total = seconds_since(t0);
   return r;
 }
 
 PipelineResult Pipeline::run(Perception perception, const GraspTask& task,
                              std::vector<TruthObject> truth, std::optional<Table> table) const {
-  check_task(task);
+  return plan(std::move(perception), task, check_task(task), std::move(truth), table);
+}
+
+PipelineResult Pipeline::perceive_and_plan(std::span<const DepthFrame> frames,
+                                           const GraspTask& task, TaskLabels labels,
+                                           std::vector<TruthObject> truth,
+                                           std::optional<Table> table) const {
+  PerceptionOptions po = options_.perception;
+  if (table) po.octree.workspace_W = table_workspace(*table);
+  if (options_.progress)
+    options_.progress({PipelineStage::fusion, std::to_string(frames.size()) + " frames"});
+  return plan(perceive(frames, dataset_.params, po), task, labels, std::move(truth), table);
+}
+
+PipelineResult Pipeline::plan(Perception perception, const GraspTask& task, TaskLabels labels,
+                              std::vector<TruthObject> truth, std::optional<Table> table) const {
   const auto t0 = Clock::now();
   const PipelineOptions& o = options_;
   auto report = [&](PipelineStage stage, std::string message) {
@@ -199,6 +207,7 @@ PipelineResult Pipeline::run(Perception perception, const GraspTask& task,
   };
   PipelineResult r;
   r.task = task;
+  r.gripper = o.grasps.gripper;
   r.perception = std::move(perception);
   const Perception& p = r.perception;
   r.times.fusion = p.times.fusion;
@@ -209,21 +218,17 @@ PipelineResult Pipeline::run(Perception perception, const GraspTask& task,
   report(PipelineStage::clusters, std::to_string(p.objects.size()) + " clusters");
 
   // Recognition: every cluster categorised; those of the task's category segmented.
-  const int category = dataset_.find_category(task.category);
+  const int category = labels.category, part = labels.part;
   const DatasetCategory& dc = dataset_.categories[category];
-  const int part =
-      int(std::find(dc.labels.begin(), dc.labels.end(), task.part) - dc.labels.begin());
   for (std::size_t i = 0; i < p.objects.size(); ++i) {
     const PerceivedObject& object = p.objects[i];
     RecognizedCluster rc;
     rc.cluster = int(i);
     rc.cloud = object.cloud;
     rc.truth_object = object.truth_object;
-    std::vector<int> keep = object.views.accepted;
-    if (keep.empty())  // the filter left nothing: recognise with all of A
-      for (int k = 0; k < int(object.views.reason.size()); ++k) keep.push_back(k);
     auto t = Clock::now();
-    const TestViews views = make_partial_test_views(rc.cloud, dataset_.params, keep, o.backend);
+    const TestViews views = make_partial_test_views(rc.cloud, dataset_.params,
+                                                    object.views.recognition_views(), o.backend);
     int c = category;
     if (!o.known_category) {
       c = categorize(dataset_, views, o.categorize).category;

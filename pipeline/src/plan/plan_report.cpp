@@ -23,18 +23,9 @@ nlohmann::json matrix_row_major(const Eigen::Isometry3d& X) {
 }
 
 nlohmann::json times_json(const PipelineTimes& t) {
-  return {{"scan", t.scan},
-          {"fusion", t.fusion},
-          {"octree", t.octree},
-          {"clusters", t.clusters},
-          {"viewpoint_filter", t.viewpoint_filter},
-          {"categorize", t.categorize},
-          {"segment", t.segment},
-          {"grasps", t.grasps},
-          {"motion", t.motion},
-          {"execute", t.execute},
-          {"planning", t.planning},
-          {"total", t.total}};
+  nlohmann::json j = nlohmann::json::object();
+  for (const PipelineTimeRow& row : pipeline_time_rows()) j[row.key] = t.*row.seconds;
+  return j;
 }
 
 // The surfels of the hand's boxes (fingers and palm) at X_WG, for pictures: a grid on each face
@@ -121,22 +112,18 @@ ViewerScene make_viewer_scene(const PipelineResult& r) {
     const LabelSet& set = r.clusters[r.target].cloud.label_set;
     for (int l = 0; l < set.size(); ++l) v.legend.push_back({set.entries[l].name, rgb_of(set, l)});
   }
-  for (std::size_t g = 0; g < r.grasps.size() && g < 30; ++g) {
+  // The best 30 candidates, and the chosen one when it ranks lower.
+  v.gripper = r.gripper;
+  const auto add_grasp = [&](std::size_t g) {
     ViewerGrasp vg;
     vg.X_WG = r.grasps[g].X_WG;
-    vg.opening = std::clamp(r.grasps[g].diagnostics.opening, 1e-3, 0.085);
+    vg.opening = std::clamp(r.grasps[g].diagnostics.opening, 1e-3, r.gripper.max_aperture);
     vg.score = r.grasps[g].score;
     vg.chosen = r.motion.found() && int(g) == r.motion.grasp;
     v.grasps.push_back(vg);
-  }
-  if (r.motion.found() && r.motion.grasp >= 30) {
-    ViewerGrasp vg;
-    vg.X_WG = r.grasps[r.motion.grasp].X_WG;
-    vg.opening = std::clamp(r.grasps[r.motion.grasp].diagnostics.opening, 1e-3, 0.085);
-    vg.score = r.grasps[r.motion.grasp].score;
-    vg.chosen = true;
-    v.grasps.push_back(vg);
-  }
+  };
+  for (std::size_t g = 0; g < r.grasps.size() && g < 30; ++g) add_grasp(g);
+  if (r.motion.found() && r.motion.grasp >= 30) add_grasp(std::size_t(r.motion.grasp));
   if (!r.robot.joints.empty()) {
     v.robot = &r.robot;
     const TimedTrajectory& t = r.motion.trajectory;
@@ -157,27 +144,14 @@ ViewerScene make_viewer_scene(const PipelineResult& r) {
 }  // namespace
 
 std::string pipeline_time_table(const PipelineTimes& t) {
-  const std::pair<const char*, double> rows[] = {{"scan (simulated)", t.scan},
-                                                 {"fusion", t.fusion},
-                                                 {"octree", t.octree},
-                                                 {"clusters", t.clusters},
-                                                 {"viewpoint filter", t.viewpoint_filter},
-                                                 {"categorize", t.categorize},
-                                                 {"segment", t.segment},
-                                                 {"grasps", t.grasps},
-                                                 {"motion", t.motion},
-                                                 {"execute", t.execute}};
   std::string out;
   char line[96];
-  for (const auto& [name, s] : rows) {
-    std::snprintf(line, sizeof line, "  %-18s %8.3f s\n", name, s);
+  for (const PipelineTimeRow& row : pipeline_time_rows()) {
+    const bool planning = row.seconds == &PipelineTimes::planning;
+    std::snprintf(line, sizeof line, "  %-18s %8.3f s%s\n", row.label, t.*row.seconds,
+                  planning ? "   (clusters -> motion plan)" : "");
     out += line;
   }
-  std::snprintf(line, sizeof line, "  %-18s %8.3f s   (clusters -> motion plan)\n", "planning",
-                t.planning);
-  out += line;
-  std::snprintf(line, sizeof line, "  %-18s %8.3f s\n", "total", t.total);
-  out += line;
   return out;
 }
 
@@ -271,8 +245,7 @@ RgbImage render_grasp(const PipelineResult& r, int size) {
   if (g != nullptr) {
     const int label = scene.label_set.add("gripper", 60, 60, 60);
     if (scene.labels.empty()) scene.labels.assign(scene.size(), -1);
-    const ParallelJawGripper gripper;
-    append(scene, gripper_surfels(gripper, g->diagnostics.opening, g->X_WG, 0.003, label));
+    append(scene, gripper_surfels(r.gripper, g->diagnostics.opening, g->X_WG, 0.003, label));
   }
   PreviewOptions po;
   po.size = size;

@@ -40,7 +40,8 @@ struct GraspTrial {
   bool success = false;
   std::string failure_cause;  // "" on success
   std::string detail;
-  double planning_time_s = 0;  // clusters → motion plan (PipelineTimes::planning)
+  // times.planning: clusters → motion plan (the JSON's planning_time_s); times.scan: the scene's
+  // one simulated scan, prorated by the frames this trial used.
   PipelineTimes times;
 };
 

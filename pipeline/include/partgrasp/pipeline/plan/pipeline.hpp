@@ -107,12 +107,23 @@ struct PipelineTimes {
   double planning = 0, total = 0;
 };
 
+// One row of the time table: its key (JSON, to_string of the stage), a label for people, and
+// the field of PipelineTimes.
+struct PipelineTimeRow {
+  const char* key;
+  const char* label;
+  double PipelineTimes::*seconds;
+};
+// Every stage in PipelineStage order, then "planning" and "total".
+std::span<const PipelineTimeRow> pipeline_time_rows();
+
 struct PipelineResult {
   GraspTask task;
   Perception perception;
   std::vector<RecognizedCluster> clusters;  // one per perceived object
   int target = -1;                          // index into clusters, -1 when none
   std::vector<GraspCandidate> grasps;       // ranked, on the target's part l*
+  ParallelJawGripper gripper;               // the hand they were made for (options.grasps)
   GraspStats grasp_stats;
   GraspMotion motion;  // motion.grasp indexes `grasps`
   RobotModel robot;
@@ -129,6 +140,11 @@ struct PipelineResult {
   bool success() const { return failure_cause.empty(); }
 };
 
+// A scene's objects as the simulated executor judges them: category and labelled surfels in W,
+// the label set named by the object's parts.
+std::vector<TruthObject> scene_truth_objects(const Scene& scene,
+                                             const std::filesystem::path& scene_dir);
+
 // Runs the stages. The dataset must outlive the pipeline. Task errors are thrown at once, before
 // any stage runs: InvalidInput for a category the dataset lacks or a part the category lacks
 // (naming those it has). Failures of the task itself (nothing of the category found, no grasp, no
@@ -141,8 +157,13 @@ class Pipeline {
   // From a scene file's scene: simulated scan; ground truth for the simulated executor.
   PipelineResult run(const Scene& scene, const std::filesystem::path& scene_dir,
                      const GraspTask& task) const;
-  // From recorded depth frames (TUM layout, scan/depth_folder.hpp).
-  PipelineResult run(std::span<const DepthFrame> frames, const GraspTask& task) const;
+  // From depth frames: recorded (TUM layout, scan/depth_folder.hpp), or a scene's full simulated
+  // scan; the first truncated_count(frames, completeness) are used (scan/scan_path.hpp), as a
+  // scene's scan is truncated. `truth` and `table` as for a Perception below; with the table the
+  // octree is cropped to table_workspace(table), as for a scene.
+  PipelineResult run(std::span<const DepthFrame> frames, const GraspTask& task,
+                     std::vector<TruthObject> truth = {},
+                     std::optional<Table> table = std::nullopt) const;
   // From a ready scene cloud Σ; `scan_poses` (may be empty) feed the viewpoint filter.
   PipelineResult run(SurfelCloud scene_cloud, std::span<const Eigen::Isometry3f> scan_poses,
                      const GraspTask& task) const;
@@ -155,7 +176,15 @@ class Pipeline {
   const PipelineOptions& options() const { return options_; }
 
  private:
-  void check_task(const GraspTask& task) const;
+  struct TaskLabels {
+    int category = -1, part = -1;  // indices into the dataset's categories and their labels
+  };
+  TaskLabels check_task(const GraspTask& task) const;
+  PipelineResult perceive_and_plan(std::span<const DepthFrame> frames, const GraspTask& task,
+                                   TaskLabels labels, std::vector<TruthObject> truth,
+                                   std::optional<Table> table) const;
+  PipelineResult plan(Perception perception, const GraspTask& task, TaskLabels labels,
+                      std::vector<TruthObject> truth, std::optional<Table> table) const;
   const PartDataset& dataset_;
   PipelineOptions options_;
 };
