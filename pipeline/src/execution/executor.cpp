@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <span>
 
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/pipeline/motion/kinematics.hpp"
@@ -32,40 +33,37 @@ SimulatedExecutor::SimulatedExecutor(const CollisionWorld& world, std::vector<Tr
 
 ExecutionResult SimulatedExecutor::execute(const TimedTrajectory& trajectory, const GraspTask& task,
                                            int target_object) {
-  validate(trajectory);
-  if (trajectory.size() == 0) throw InvalidInput("SimulatedExecutor: empty trajectory");
+  validate(trajectory);  // also refuses an empty trajectory
   ExecutionResult result;
 
   // 1. The motion: every sample-to-sample segment re-checked finely. The final approach (after
-  //    the waypoint `approach_segments` from the end) may let the fingers touch the target.
-  double approach_start = trajectory.times.back() + 1.0;  // none
+  //    the waypoint `approach_segments` from the end) may let the fingers touch the target. The
+  //    moving part is the samples up to the approach's start, the approach those from it on (a
+  //    prefix and a suffix of the samples, sharing the one at the start).
+  const std::vector<double>& times = trajectory.times;
+  double approach_start = times.back() + 1.0;  // none
   const auto& wt = trajectory.waypoint_times;
   if (options_.approach_segments > 0 && int(wt.size()) > options_.approach_segments)
     approach_start = wt[wt.size() - 1 - options_.approach_segments];
-  std::vector<std::vector<double>> moving, approach;
-  for (std::size_t k = 0; k < trajectory.size(); ++k) {
-    if (trajectory.times[k] <= approach_start) moving.push_back(trajectory.positions[k]);
-    if (trajectory.times[k] >= approach_start) approach.push_back(trajectory.positions[k]);
-  }
-  auto first_time = [&](const std::vector<std::vector<double>>& part, std::size_t segment) {
-    const auto it =
-        std::find(trajectory.positions.begin(), trajectory.positions.end(), part[segment]);
-    return trajectory.times[std::size_t(it - trajectory.positions.begin())];
-  };
-  if (moving.size() == 1) moving.push_back(moving.front());
-  if (auto hit = check_path(world_, moving, options_.max_joint_step)) {
+  const std::span<const std::vector<double>> samples(trajectory.positions);
+  const std::size_t moving_end =
+      std::size_t(std::upper_bound(times.begin(), times.end(), approach_start) - times.begin());
+  const std::size_t approach_begin =
+      std::size_t(std::lower_bound(times.begin(), times.end(), approach_start) - times.begin());
+  if (auto hit = check_path(world_, samples.first(moving_end), options_.max_joint_step)) {
     result.failure_cause = "collision";
-    result.collision_time_s = first_time(moving, hit->segment);
+    result.collision_time_s = times[hit->segment];
     result.detail =
         hit->contact.description + " at t = " + seconds_text(result.collision_time_s) + " s";
     return result;
   }
+  const std::span<const std::vector<double>> approach = samples.subspan(approach_begin);
   if (approach.size() >= 2) {
     CollisionFilter filter;
     filter.fingers_may_touch_object = target_object;
     if (auto hit = check_path(world_, approach, options_.max_joint_step, filter)) {
       result.failure_cause = "collision";
-      result.collision_time_s = first_time(approach, hit->segment);
+      result.collision_time_s = times[approach_begin + hit->segment];
       result.detail = hit->contact.description +
                       " during the final approach at t = " + seconds_text(result.collision_time_s) +
                       " s";
