@@ -208,11 +208,8 @@ int CollisionWorld::add_box(const Eigen::Isometry3d& X_WB, const Eigen::Vector3d
 
 void CollisionWorld::set_robot(const RobotModel& robot, const Eigen::Isometry3d& X_WB,
                                const RobotCollisionOptions& options) {
-  validate_robot_model(robot);
+  validate_robot_model(robot);  // link count, shape poses and sizes, allowed pairs
   const std::string what = "CollisionWorld::set_robot '" + robot.name + "': ";
-  if (robot.links.size() != robot.joints.size() + 1)
-    throw InvalidInput(what + std::to_string(robot.links.size()) + " links for " +
-                       std::to_string(robot.joints.size()) + " joints, expected joints + 1");
   if (!finite(X_WB)) throw InvalidInput(what + "base pose X_WB is not finite");
   const int link_count = int(robot.links.size());
 
@@ -221,30 +218,19 @@ void CollisionWorld::set_robot(const RobotModel& robot, const Eigen::Isometry3d&
     const RobotLink& link = robot.links[l];
     for (std::size_t s = 0; s < link.shapes.size(); ++s) {
       const CollisionShape& shape = link.shapes[s];
-      const std::string where = what + "link '" + link.name + "' shape " + std::to_string(s) + ": ";
-      if (!finite(shape.X_LS)) throw InvalidInput(where + "pose X_LS is not finite");
       LinkShape out;
       out.X_LS = shape.X_LS;
+      out.half_extent_S = half_extents(shape);
       switch (shape.kind) {
         case CollisionShape::Kind::box:
-          if (!shape.size.allFinite() || (shape.size.array() <= 0).any())
-            throw InvalidInput(where + "box size must be finite and > 0");
           out.geometry =
               std::make_shared<fcl::Box<double>>(shape.size.x(), shape.size.y(), shape.size.z());
-          out.half_extent_S = 0.5 * shape.size;
           break;
         case CollisionShape::Kind::cylinder:
-          if (!std::isfinite(shape.size.x()) || !std::isfinite(shape.size.z()) ||
-              shape.size.x() <= 0 || shape.size.z() <= 0)
-            throw InvalidInput(where + "cylinder radius and length must be finite and > 0");
           out.geometry = std::make_shared<fcl::Cylinder<double>>(shape.size.x(), shape.size.z());
-          out.half_extent_S = {shape.size.x(), shape.size.x(), 0.5 * shape.size.z()};
           break;
         case CollisionShape::Kind::sphere:
-          if (!std::isfinite(shape.size.x()) || shape.size.x() <= 0)
-            throw InvalidInput(where + "sphere radius must be finite and > 0");
           out.geometry = std::make_shared<fcl::Sphere<double>>(shape.size.x());
-          out.half_extent_S = Eigen::Vector3d::Constant(shape.size.x());
           break;
       }
       link_shapes[l].push_back(std::move(out));
@@ -254,10 +240,6 @@ void CollisionWorld::set_robot(const RobotModel& robot, const Eigen::Isometry3d&
   std::vector<std::uint8_t> allowed(robot.links.size() * robot.links.size(), 0);
   for (std::size_t k = 0; k < robot.allowed_collisions.size(); ++k) {
     const auto [a, b] = robot.allowed_collisions[k];
-    if (a < 0 || b < 0 || a >= link_count || b >= link_count)
-      throw InvalidInput(what + "allowed_collisions[" + std::to_string(k) + "] = (" +
-                         std::to_string(a) + ", " + std::to_string(b) +
-                         "), expected link indices in [0, " + std::to_string(link_count) + ")");
     allowed[std::size_t(a) * link_count + b] = allowed[std::size_t(b) * link_count + a] = 1;
   }
 

@@ -32,18 +32,7 @@ Obb to_obb(const CollisionShape& s, const Eigen::Isometry3d& X_FS, double margin
   Obb b;
   b.centre = X_FS.translation();
   b.axes = X_FS.linear();
-  switch (s.kind) {
-    case CollisionShape::Kind::box:
-      b.half = 0.5 * s.size;
-      break;
-    case CollisionShape::Kind::cylinder:
-      b.half = Eigen::Vector3d(s.size.x(), s.size.x(), 0.5 * s.size.z());
-      break;
-    case CollisionShape::Kind::sphere:
-      b.half = Eigen::Vector3d::Constant(s.size.x());
-      break;
-  }
-  b.half.array() += margin;
+  b.half = half_extents(s).array() + margin;
   return b;
 }
 
@@ -76,6 +65,18 @@ double point_box_distance(const Eigen::Vector3d& p_F, const Obb& box) {
 }
 
 }  // namespace
+
+Eigen::Vector3d half_extents(const CollisionShape& shape) {
+  switch (shape.kind) {
+    case CollisionShape::Kind::box:
+      return 0.5 * shape.size;
+    case CollisionShape::Kind::cylinder:
+      return {shape.size.x(), shape.size.x(), 0.5 * shape.size.z()};
+    case CollisionShape::Kind::sphere:
+      return Eigen::Vector3d::Constant(shape.size.x());
+  }
+  return Eigen::Vector3d::Zero();
+}
 
 int find_link(const RobotModel& robot, std::string_view name) {
   for (int i = 0; i < int(robot.links.size()); ++i) {

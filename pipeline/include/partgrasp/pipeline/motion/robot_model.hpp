@@ -75,6 +75,10 @@ double max_reach(const RobotModel& robot);
 // Joint 1's origin in B (p_BJ1), the centre of the reach bound.
 Eigen::Vector3d reach_centre(const RobotModel& robot);
 
+// Half the extents of the shape's bounding box in its own frame: a box's half size, a cylinder's
+// (r, r, length / 2), a sphere's (r, r, r).
+Eigen::Vector3d half_extents(const CollisionShape& shape);
+
 // A conservative overlap test of two collision primitives posed in a common frame: boxes and
 // spheres exactly (separating axes / closest point), a cylinder as its bounding box. True may be
 // a false positive for cylinders, false is never a miss. `margin` (m) grows every shape.
