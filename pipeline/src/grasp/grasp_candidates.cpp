@@ -223,6 +223,7 @@ struct FramePoint {
   double inflate;
   int label;
   int index;  // into its cloud
+  int local;  // into the seed's gathered points (to_frame's input)
 };
 
 // The local points a hand of orientation R_WG might touch: those whose |q.y| is within the
@@ -233,21 +234,37 @@ void to_frame(std::span<const LocalPoint> points, const Eigen::Matrix3d& R_GW,
               const Eigen::Vector3d& seed_W, double half_width, double half_height,
               std::vector<FramePoint>& out) {
   out.clear();
-  for (const LocalPoint& p : points) {
+  for (std::size_t k = 0; k < points.size(); ++k) {
+    const LocalPoint& p = points[k];
     const Eigen::Vector3d d = p.p_W - seed_W;
     if (std::abs(R_GW.row(1).dot(d)) > half_height + p.inflate) continue;
     if (std::abs(R_GW.row(0).dot(d)) > half_width + p.inflate) continue;
-    out.push_back({R_GW * (p.p_W - seed_W), R_GW * p.n_W, p.inflate, p.label, p.index});
+    out.push_back({R_GW * (p.p_W - seed_W), R_GW * p.n_W, p.inflate, p.label, p.index, int(k)});
   }
+}
+
+// Whether scene point `index` is the target's own: a target point lies within
+// own_point_distance of it.
+bool is_own_point(const Context& c, int index) {
+  const Eigen::Vector3d p_W = position_of(c.scene, index);
+  const double d = c.options.own_point_distance;
+  bool own = false;
+  c.target_grid.for_each_near((p_W.array() - d).matrix(), (p_W.array() + d).matrix(), [&](int j) {
+    if (!own && (position_of(c.target, j) - p_W).squaredNorm() <= d * d) own = true;
+  });
+  return own;
 }
 
 // One hand: orientation R_WG (columns x, y, z), offset by `offset` along x from the seed,
 // sliding along z, opened to `opening`. `scene_points` and `target_points` are in this
-// orientation's frame (to_frame). Appends the hand to `out` when it passes every test.
+// orientation's frame (to_frame). `own_scene_points` memoises is_own_point per gathered scene
+// point for all the seed's hands (-1: not known yet). Appends the hand to `out` when it passes
+// every test.
 void evaluate_hand(const Context& c, const Eigen::Matrix3d& R_WG, const Eigen::Vector3d& seed_W,
                    double offset, double opening, int seed,
                    std::span<const FramePoint> scene_points,
-                   std::span<const FramePoint> target_points, SeedResult& out) {
+                   std::span<const FramePoint> target_points,
+                   std::span<std::int8_t> own_scene_points, SeedResult& out) {
   const GraspOptions& o = c.options;
   const ParallelJawGripper& g = o.gripper;
   ++out.stats.candidates;
@@ -322,13 +339,9 @@ void evaluate_hand(const Context& c, const Eigen::Matrix3d& R_WG, const Eigen::V
   // Another object's points between the fingers would be squeezed too.
   for (const FramePoint& point : scene_points) {
     if (!hand.closing.contains(point.q - origin_G0)) continue;
-    const Eigen::Vector3d p_W = position_of(c.scene, point.index);
-    bool own = false;
-    const double d = o.own_point_distance;
-    c.target_grid.for_each_near((p_W.array() - d).matrix(), (p_W.array() + d).matrix(), [&](int j) {
-      if (!own && (position_of(c.target, j) - p_W).squaredNorm() <= d * d) own = true;
-    });
-    if (!own) {
+    std::int8_t& own = own_scene_points[std::size_t(point.local)];
+    if (own < 0) own = is_own_point(c, point.index) ? 1 : 0;
+    if (own == 0) {
       ++out.stats.foreign_points;
       return;
     }
@@ -429,6 +442,7 @@ SeedResult grasps_from_seed(const Context& c, int seed) {
       0.5 * std::max(o.gripper.palm_width, o.gripper.max_aperture + 2.0 * o.gripper.finger_width) +
       max_offset;
   std::vector<FramePoint> scene_frame, target_frame;
+  std::vector<std::int8_t> own_scene_points(scene_points.size(), -1);
   const auto [n, a] = seed_frame(c, seed);
   for (const double tilt : o.tilts) {
     const Eigen::Vector3d z = Eigen::AngleAxisd(tilt, a) * (-n);
@@ -446,7 +460,7 @@ SeedResult grasps_from_seed(const Context& c, int seed) {
       for (const double offset : o.offsets)
         for (const double fraction : o.opening_fractions)
           evaluate_hand(c, R_WG, p_W, offset, fraction * o.gripper.max_aperture, seed, scene_frame,
-                        target_frame, out);
+                        target_frame, own_scene_points, out);
     }
   }
   return out;
