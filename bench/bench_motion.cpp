@@ -8,6 +8,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include "partgrasp/engine/error.hpp"
 #include "partgrasp/engine/random.hpp"
 #include "partgrasp/pipeline/motion/collision_world.hpp"
 #include "partgrasp/pipeline/motion/kinematics.hpp"
@@ -15,6 +16,7 @@
 #include "partgrasp/pipeline/motion/trajectory.hpp"
 #include "partgrasp/pipeline/motion/urdf_robot.hpp"
 #include "partgrasp/pipeline/perception/perceive.hpp"
+#include "partgrasp/pipeline/plan/pipeline.hpp"
 #include "partgrasp/pipeline/recognition/bish_pa_params.hpp"
 #include "partgrasp/pipeline/scan/scan_simulator.hpp"
 #include "partgrasp/pipeline/synth/scene_composer.hpp"
@@ -24,12 +26,6 @@ namespace {
 using namespace partgrasp;
 
 constexpr std::uint64_t kSceneSeed = 1;
-
-Eigen::Isometry3d translation(double x, double y, double z) {
-  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  X.translation() = Eigen::Vector3d(x, y, z);
-  return X;
-}
 
 struct Fixture {
   Scene scene;
@@ -50,32 +46,19 @@ struct Fixture {
     po.viewpoint_filter = false;
     Perception p = perceive(frames, bish_pa_params("P1"), po);
 
-    const double h = scene.table.height;
-    const Eigen::Vector2d half = 0.5 * scene.table.size;
-    world.add_box(
-        translation(0, 0, h - 0.5 * scene.table.thickness),
-        Eigen::Vector3d(scene.table.size.x(), scene.table.size.y(), scene.table.thickness),
-        "table");
-    OccupancyMap& octree = *p.octree;
-    for (const PerceivedObject& object : p.objects) octree.clear_near(object.cloud);
-    // Ω over the table top, up to 40 cm: everything a grasp approach sweeps through.
-    const WorldBox box{Eigen::Vector3f(float(-half.x()), float(-half.y()), float(h) + 0.005f),
-                       Eigen::Vector3f(float(half.x()), float(half.y()), float(h) + 0.4f)};
-    octree_voxels = world.add_octree(octree, box);
-    for (std::size_t i = 0; i < p.objects.size(); ++i)
-      world.add_surfels(p.objects[i].cloud, int(i));
+    // The world as the pipeline plans in it (plan/pipeline.hpp): table, Ω over the table top up
+    // to 40 cm cleared near the clusters, their surfels, the UR5 beside the near edge, home.
+    try {
+      PlanningWorld pw = make_planning_world(p, scene.table, PipelineOptions{});
+      world = std::move(pw.world);
+      robot = std::move(pw.robot);
+      X_WB = pw.X_WB;
+      home = std::move(pw.start);
+    } catch (const NoSolution&) {
+      return;  // no collision-free home: the benchmarks that need it say so
+    }
+    octree_voxels = world.octree_voxel_count();
     surfels = world.surfel_count();
-
-    robot = load_builtin_robot("ur5");
-    X_WB = translation(0, -half.y() - 0.15, h);  // beside the table's long edge
-    world.set_robot(robot, X_WB);
-
-    // Home: the tool 45 cm above the table centre, first collision-free IK solution.
-    for (const auto& q : solve_ik(robot, top_down_tool_pose({0, 0, h + 0.45}), X_WB))
-      if (!world.in_collision(q)) {
-        home = q;
-        break;
-      }
     // Pre-grasp poses: 12 cm above each object's centroid and ±5 cm beside it.
     for (const PerceivedObject& object : p.objects) {
       const Eigen::Vector3d c = centroid(object.cloud).cast<double>();

@@ -105,6 +105,52 @@ void fail(PipelineResult& r, std::string cause, std::string detail) {
 
 }  // namespace
 
+PlanningWorld make_planning_world(const Perception& p, const std::optional<Table>& table,
+                                  const PipelineOptions& o) {
+  PlanningWorld pw;
+  const TableTop tt = table_top(p, table);
+  Eigen::Isometry3d X_table = Eigen::Isometry3d::Identity();
+  X_table.translation() << 0.5 * (tt.min_xy + tt.max_xy), tt.height - 0.5 * tt.thickness;
+  pw.world.add_box(
+      X_table,
+      Eigen::Vector3d(tt.max_xy.x() - tt.min_xy.x(), tt.max_xy.y() - tt.min_xy.y(), tt.thickness),
+      "table");
+  if (p.octree) {
+    pw.octree = *p.octree;
+    for (const PerceivedObject& object : p.objects) pw.octree->clear_near(object.cloud);
+    const WorldBox box{
+        Eigen::Vector3f(float(tt.min_xy.x()), float(tt.min_xy.y()), float(tt.height) + 0.005f),
+        Eigen::Vector3f(float(tt.max_xy.x()), float(tt.max_xy.y()),
+                        float(tt.height + o.obstacle_height))};
+    pw.world.add_octree(*pw.octree, box);
+  }
+  for (std::size_t i = 0; i < p.objects.size(); ++i)
+    pw.world.add_surfels(p.objects[i].cloud, int(i));
+  pw.robot = load_robot(o.robot);
+  const Eigen::Vector2d centre = 0.5 * (tt.min_xy + tt.max_xy);
+  if (o.X_WB) {
+    pw.X_WB = *o.X_WB;
+  } else {
+    pw.X_WB = Eigen::Isometry3d::Identity();
+    pw.X_WB.translation() = Eigen::Vector3d(centre.x(), tt.min_xy.y() - 0.15, tt.height);
+  }
+  pw.world.set_robot(pw.robot, pw.X_WB);
+  pw.start = o.start;
+  if (pw.start.empty()) {
+    for (const auto& q : solve_ik(
+             pw.robot, top_down_tool_pose({centre.x(), centre.y(), tt.height + 0.45}), pw.X_WB))
+      if (!pw.world.in_collision(q)) {
+        pw.start = q;
+        break;
+      }
+    if (pw.start.empty())
+      throw NoSolution("robot '" + pw.robot.name +
+                       "': no collision-free home configuration 45 cm above the table centre; "
+                       "give a start configuration");
+  }
+  return pw;
+}
+
 Pipeline::Pipeline(const PartDataset& dataset) : Pipeline(dataset, PipelineOptions()) {}
 
 Pipeline::Pipeline(const PartDataset& dataset, PipelineOptions options)
@@ -241,9 +287,7 @@ PipelineResult Pipeline::plan(Perception perception, const GraspTask& task, Task
       t = Clock::now();
       try {
         const Segmentation seg = segment(dataset_, c, rc.cloud, views, o.segment);
-        rc.cloud.labels = seg.labels;
-        rc.cloud.label_set = {};
-        for (const std::string& l : dc.labels) rc.cloud.label_set.add(l);
+        apply_segmentation(rc.cloud, seg, dc);
         rc.segmented = true;
         rc.part_points = int(std::count(seg.labels.begin(), seg.labels.end(), part));
       } catch (const NoSolution&) {
@@ -285,49 +329,12 @@ PipelineResult Pipeline::plan(Perception perception, const GraspTask& task, Task
     return r;
   }
 
-  // The collision world: table, Ω (occupied and unknown voxels over the table, cleared near every
-  // cluster, which are meshes of their own), the clusters' surfels, and the robot.
-  const TableTop tt = table_top(p, table);
-  CollisionWorld world;
-  Eigen::Isometry3d X_table = Eigen::Isometry3d::Identity();
-  X_table.translation() << 0.5 * (tt.min_xy + tt.max_xy), tt.height - 0.5 * tt.thickness;
-  world.add_box(
-      X_table,
-      Eigen::Vector3d(tt.max_xy.x() - tt.min_xy.x(), tt.max_xy.y() - tt.min_xy.y(), tt.thickness),
-      "table");
-  std::optional<OccupancyMap> octree;
-  if (p.octree) {
-    octree = *p.octree;
-    for (const PerceivedObject& object : p.objects) octree->clear_near(object.cloud);
-    const WorldBox box{
-        Eigen::Vector3f(float(tt.min_xy.x()), float(tt.min_xy.y()), float(tt.height) + 0.005f),
-        Eigen::Vector3f(float(tt.max_xy.x()), float(tt.max_xy.y()),
-                        float(tt.height + o.obstacle_height))};
-    world.add_octree(*octree, box);
-  }
-  for (std::size_t i = 0; i < p.objects.size(); ++i) world.add_surfels(p.objects[i].cloud, int(i));
-  r.robot = load_robot(o.robot);
-  const Eigen::Vector2d centre = 0.5 * (tt.min_xy + tt.max_xy);
-  if (o.X_WB) {
-    r.X_WB = *o.X_WB;
-  } else {
-    r.X_WB = Eigen::Isometry3d::Identity();
-    r.X_WB.translation() = Eigen::Vector3d(centre.x(), tt.min_xy.y() - 0.15, tt.height);
-  }
-  world.set_robot(r.robot, r.X_WB);
-  r.start = o.start;
-  if (r.start.empty()) {
-    for (const auto& q :
-         solve_ik(r.robot, top_down_tool_pose({centre.x(), centre.y(), tt.height + 0.45}), r.X_WB))
-      if (!world.in_collision(q)) {
-        r.start = q;
-        break;
-      }
-    if (r.start.empty())
-      throw NoSolution("robot '" + r.robot.name +
-                       "': no collision-free home configuration 45 cm above the table centre; "
-                       "give a start configuration");
-  }
+  PlanningWorld pw = make_planning_world(p, table, o);
+  const CollisionWorld& world = pw.world;
+  const std::optional<OccupancyMap>& octree = pw.octree;
+  r.robot = std::move(pw.robot);
+  r.X_WB = pw.X_WB;
+  r.start = std::move(pw.start);
 
   // Grasps and motion per target, best target first; the first that plans wins.
   std::string last_cause = "no grasp", last_detail;

@@ -140,6 +140,24 @@ struct PipelineResult {
   bool success() const { return failure_cause.empty(); }
 };
 
+// The collision world of step 6 (paper.md Fig. 5) built from a perception, as the pipeline plans
+// in it: the table (the scene's when given, else the box of the table fit's inliers), Ω over the
+// table top up to options.obstacle_height (occupied and unknown voxels; cleared within 2 R_octree
+// of every cluster, each of which is a surfel mesh, object id = cluster index), and the robot
+// (options.robot at options.X_WB, default beside the table's near edge) with its start
+// (options.start, default "home": the tool 45 cm above the table centre pointing down, the first
+// collision-free IK solution). Throws NoSolution when no home is collision free, InvalidInput for
+// a bad robot.
+struct PlanningWorld {
+  CollisionWorld world;
+  std::optional<OccupancyMap> octree;  // the cleared Ω, which grasp generation checks too
+  RobotModel robot;
+  Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();
+  std::vector<double> start;
+};
+PlanningWorld make_planning_world(const Perception& perception, const std::optional<Table>& table,
+                                  const PipelineOptions& options);
+
 // A scene's objects as the simulated executor judges them: category and labelled surfels in W,
 // the label set named by the object's parts.
 std::vector<TruthObject> scene_truth_objects(const Scene& scene,
