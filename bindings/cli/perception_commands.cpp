@@ -143,8 +143,7 @@ int run_perceive(const PerceptionCommands::State& s) {
       const Segmentation seg = segment(*dataset, cat.category, cloud, views, s.query.segment());
       const DatasetCategory& dc = dataset->categories[cat.category];
       category = dc.name;
-      cloud.labels = seg.labels;
-      for (const std::string& l : dc.labels) cloud.label_set.add(l);
+      apply_segmentation(cloud, seg, dc);
       std::vector<std::int64_t> counts(dc.labels.size(), 0);
       for (int l : seg.labels)
         if (l >= 0) ++counts[l];

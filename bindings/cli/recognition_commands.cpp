@@ -245,8 +245,7 @@ int run_segment(Commands& c) {
   if (!c.out_dir.empty()) {
     fs::create_directories(c.out_dir);
     SurfelCloud labelled = in.cloud;
-    labelled.labels.assign(seg.labels.begin(), seg.labels.end());
-    for (const std::string& l : cat.labels) labelled.label_set.add(l);
+    apply_segmentation(labelled, seg, cat);
     write_cloud(labelled, fs::path(c.out_dir) / "segmented.ply");
     write_cloud(labelled, fs::path(c.out_dir) / "segmented.pcd");
     // Previews: every view coloured by the labels of its visible points.

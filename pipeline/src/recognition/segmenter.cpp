@@ -60,6 +60,13 @@ WeightMode weight_mode_from_string(std::string_view name) {
                      "' (expected ref-clean, ref or uniform)");
 }
 
+void apply_segmentation(SurfelCloud& cloud, const Segmentation& segmentation,
+                        const DatasetCategory& category) {
+  cloud.labels.assign(segmentation.labels.begin(), segmentation.labels.end());
+  cloud.label_set = {};
+  for (const std::string& name : category.labels) cloud.label_set.add(name);
+}
+
 Segmentation segment(const PartDataset& ds, int category, const SurfelCloud& cloud,
                      const TestViews& test, const SegmentOptions& options) {
   if (category < 0 || category >= int(ds.categories.size()))

@@ -41,6 +41,11 @@ struct Segmentation {
   double match_s = 0, transfer_s = 0, refine_s = 0;
 };
 
+// Gives `cloud` (the cloud that was segmented) the segmentation's labels and, as its label set,
+// the category's part names in label order (replacing any labels it had).
+void apply_segmentation(SurfelCloud& cloud, const Segmentation& segmentation,
+                        const DatasetCategory& category);
+
 // Throws InvalidInput for a category index out of range, NoSolution when no point gets a vote.
 Segmentation segment(const PartDataset& dataset, int category, const SurfelCloud& cloud,
                      const TestViews& test, const SegmentOptions& options = {});
