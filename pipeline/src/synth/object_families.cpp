@@ -261,6 +261,25 @@ Path handle_path(double z_top, double z_bottom, double x_out, double corner, dou
   return path;
 }
 
+// A vessel's handle (cup, jug): an elliptic tube (half_y across, half_z along its bend) on
+// handle_path from the wall at z_top down to the wall at z_bottom, reaching out to x_out. Its
+// ends are sunk half the wall deep at x_cap_top and x_cap_bottom (where the outside is), the
+// section shrunk until the caps fit in the wall. `shape` sets the corners: 1 a C, smaller a D.
+void add_vessel_handle(TriMesh& mesh, double z_top, double z_bottom, double x_cap_top,
+                       double x_cap_bottom, double x_out, double reach, double shape, double half_y,
+                       double half_z, const std::function<double(double)>& r_out, double wall,
+                       double spacing, std::int32_t label) {
+  shrink_cap_to_wall(x_cap_top - 0.5 * wall, z_top, half_y, half_z, r_out, wall);
+  shrink_cap_to_wall(x_cap_bottom - 0.5 * wall, z_bottom, half_y, half_z, r_out, wall);
+  const double half_span = 0.5 * (z_top - z_bottom);
+  // Bends tighter than 1.6 thicknesses would fold the tube's inner side.
+  const double corner =
+      std::min(half_span, std::max(1.6 * half_z, shape * std::min(reach, half_span)));
+  const Path path = handle_path(z_top, z_bottom, x_out, corner, 0.5 * wall, r_out, spacing);
+  add_swept(mesh, path.points(), ellipse_section(half_y, half_z, 12),
+            std::vector<double>(path.points().size(), 1.0), Vec3::UnitY(), label);
+}
+
 // ---------------------------------------------------------------------------------------------
 // The families. Each draws from its own SplitMix64 stream (seed, category constant) in a fixed
 // order; the ranges are in the comments and in the header.
@@ -372,19 +391,12 @@ TriMesh make_cup(std::uint64_t seed) {
                segments_for(std::max(r_top, r_bottom), spacing, 24, 64), body);
 
   // The handle's ends sit half the wall deep, where the cap fits between inside and outside.
-  shrink_cap_to_wall(r_out(z_top) - 0.5 * wall, z_top, half_y, half_z, r_out, wall);
-  shrink_cap_to_wall(r_out(z_bottom) - 0.5 * wall, z_bottom, half_y, half_z, r_out, wall);
   double widest = 0.0;
   for (int i = 0; i <= 32; ++i)
     widest = std::max(widest, r_out(z_bottom + (z_top - z_bottom) * i / 32));
-  const double half_span = 0.5 * (z_top - z_bottom);
   const double shape = style == 0 ? 1.0 : style == 1 ? 0.6 : 0.35;
-  // Bends tighter than 1.6 thicknesses would fold the tube's inner side.
-  const double corner = std::max(1.6 * half_z, shape * std::min(reach, half_span));
-  const Path path = handle_path(z_top, z_bottom, widest + reach, std::min(corner, half_span),
-                                0.5 * wall, r_out, spacing);
-  add_swept(mesh, path.points(), ellipse_section(half_y, half_z, 12),
-            std::vector<double>(path.points().size(), 1.0), Vec3::UnitY(), handle);
+  add_vessel_handle(mesh, z_top, z_bottom, r_out(z_top), r_out(z_bottom), widest + reach, reach,
+                    shape, half_y, half_z, r_out, wall, spacing, handle);
   place_upright(mesh);
   return mesh;
 }
@@ -611,15 +623,8 @@ TriMesh make_jug(std::uint64_t seed) {
 
   // Handle from the neck's straight part down to the belly.
   const double z_top_end = z_neck + 0.5 * neck_height;
-  shrink_cap_to_wall(r_neck - 0.5 * wall, z_top_end, half_y, half_z, r_out, wall);
-  shrink_cap_to_wall(r_max - 0.5 * wall, z_belly, half_y, half_z, r_out, wall);
-  const double half_span = 0.5 * (z_top_end - z_belly);
-  const double corner =
-      std::min(half_span, std::max(1.6 * half_z, shape * std::min(reach, half_span)));
-  const Path path =
-      handle_path(z_top_end, z_belly, r_max + reach, corner, 0.5 * wall, r_out, spacing);
-  add_swept(mesh, path.points(), ellipse_section(half_y, half_z, 12),
-            std::vector<double>(path.points().size(), 1.0), Vec3::UnitY(), handle);
+  add_vessel_handle(mesh, z_top_end, z_belly, r_neck, r_max, r_max + reach, reach, shape, half_y,
+                    half_z, r_out, wall, spacing, handle);
   place_upright(mesh);
   return mesh;
 }
