@@ -6,6 +6,7 @@
 
 #include "partgrasp/engine/atomic_file.hpp"
 #include "partgrasp/engine/error.hpp"
+#include "partgrasp/engine/file_bytes.hpp"
 #include "partgrasp/engine/image_io.hpp"
 #include "partgrasp/engine/mesh_to_surfels.hpp"
 #include "partgrasp/engine/preview.hpp"
@@ -117,8 +118,7 @@ void SynthCommands::add_to(CLI::App& app) {
   s.synth = app.add_subcommand("synth", "Generate labelled objects and tabletop scenes");
   s.synth->require_subcommand(1);
 
-  std::string families;
-  for (const std::string& c : synth_categories()) families += (families.empty() ? "" : ", ") + c;
+  const std::string families = join_names(synth_categories());
   s.objects = s.synth->add_subcommand(
       "objects",
       "Write labelled objects: DIR/<category>/<name>.pcd (RGB part colours), .ply "

@@ -260,6 +260,12 @@ std::string_view Tokens::rest() {
   return rest_;
 }
 
+std::string join_names(const std::vector<std::string>& names) {
+  std::string out;
+  for (const std::string& n : names) out += (out.empty() ? "" : ", ") + n;
+  return out;
+}
+
 std::string shortest_text(double value) {
   char buf[32];
   return std::string(buf, std::to_chars(buf, buf + sizeof buf, value).ptr);

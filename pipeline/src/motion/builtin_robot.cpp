@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "partgrasp/engine/error.hpp"
+#include "partgrasp/engine/file_bytes.hpp"
 #include "partgrasp/pipeline/motion/urdf_robot.hpp"
 
 #include <filesystem>
@@ -168,10 +169,8 @@ std::vector<std::string> builtin_robot_names() {
 
 std::string builtin_robot_urdf(std::string_view name) {
   if (name == "ur5") return std::string(kUr5Urdf);
-  std::string known;
-  for (const std::string& n : builtin_robot_names()) known += (known.empty() ? "" : ", ") + n;
   throw InvalidInput("unknown built-in robot '" + std::string(name) +
-                     "', expected one of: " + known);
+                     "', expected one of: " + join_names(builtin_robot_names()));
 }
 
 RobotModel load_builtin_robot(std::string_view name) {

@@ -102,14 +102,13 @@ class Builder {
     if (!root) throw InvalidInput(source_ + ": the URDF has no root link");
     const urdf::LinkConstSharedPtr tool = model_.getLink(options_.tool_link);
     if (!tool) {
-      std::string names;
       std::vector<urdf::LinkSharedPtr> links;
       model_.getLinks(links);
       std::set<std::string> sorted;
       for (const auto& l : links) sorted.insert(l->name);
-      for (const auto& n : sorted) names += (names.empty() ? "" : ", ") + n;
       throw InvalidInput(source_ + ": tool link '" + options_.tool_link +
-                         "' is not a link of the URDF (links: " + names + ")");
+                         "' is not a link of the URDF (links: " +
+                         join_names({sorted.begin(), sorted.end()}) + ")");
     }
     for (const auto& [name, value] : options_.frozen_joint_positions) {
       if (!model_.getJoint(name)) {

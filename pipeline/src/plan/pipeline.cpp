@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "partgrasp/engine/error.hpp"
+#include "partgrasp/engine/file_bytes.hpp"
 #include "partgrasp/engine/stopwatch.hpp"
 #include "partgrasp/pipeline/motion/kinematics.hpp"
 #include "partgrasp/pipeline/motion/urdf_robot.hpp"
@@ -40,12 +41,6 @@ std::string_view to_string(PipelineStage stage) {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-std::string join(const std::vector<std::string>& names) {
-  std::string out;
-  for (const std::string& n : names) out += (out.empty() ? "" : ", ") + n;
-  return out;
-}
 
 // The table top as a rectangle in W: from the scene when known, else the bounding box of the
 // table fit's inliers (the plane's height at their centre).
@@ -166,14 +161,14 @@ Pipeline::TaskLabels Pipeline::check_task(const GraspTask& task) const {
   const int c = dataset_.find_category(task.category);
   if (c < 0) {
     throw InvalidInput("task '" + task.category + ":" + task.part + "': unknown category '" +
-                       task.category + "' (the dataset has " + join(categories) + ")");
+                       task.category + "' (the dataset has " + join_names(categories) + ")");
   }
   const std::vector<std::string>& parts = dataset_.categories[c].labels;
   const auto it = std::find(parts.begin(), parts.end(), task.part);
   if (it == parts.end()) {
     throw InvalidInput("task '" + task.category + ":" + task.part + "': category '" +
                        task.category + "' has no part '" + task.part +
-                       "' (its parts: " + join(parts) + ")");
+                       "' (its parts: " + join_names(parts) + ")");
   }
   return {c, int(it - parts.begin())};
 }
@@ -324,7 +319,7 @@ PipelineResult Pipeline::plan(Perception perception, const GraspTask& task, Task
                            task.part + "'"
                      : "none of the " + std::to_string(r.clusters.size()) + " clusters is a '" +
                            task.category + "' (found: " +
-                           (found.empty() ? std::string("nothing") : join(found)) + ")");
+                           (found.empty() ? std::string("nothing") : join_names(found)) + ")");
     finish();
     return r;
   }

@@ -25,12 +25,6 @@ using nlohmann::json;
 
 constexpr int kMaxScanPoses = 100000;
 
-std::string join(const std::vector<std::string>& names) {
-  std::string s;
-  for (const std::string& n : names) s += (s.empty() ? "" : ", ") + n;
-  return s;
-}
-
 [[noreturn]] void fail(std::string_view source, const std::string& field, const std::string& what) {
   throw InvalidInput(std::string(source) + ": " + (field.empty() ? "top level" : field) + ": " +
                      what);
@@ -185,7 +179,7 @@ class SceneReader {
                   const std::vector<std::string>& allowed) const {
     for (const auto& [key, value] : j.items()) {
       if (std::find(allowed.begin(), allowed.end(), key) == allowed.end())
-        fail_at(path, "unknown key '" + key + "' (expected " + join(allowed) + ")");
+        fail_at(path, "unknown key '" + key + "' (expected " + join_names(allowed) + ")");
     }
   }
 
@@ -533,7 +527,7 @@ void validate_scene(const Scene& scene, std::string_view source) {
     if (!o.family.empty()) {
       if (std::find(families.begin(), families.end(), o.family) == families.end())
         fail(source, child(path, "family"),
-             "unknown family '" + o.family + "' (known: " + join(families) + ")");
+             "unknown family '" + o.family + "' (known: " + join_names(families) + ")");
       if (o.category != o.family)
         fail(source, child(path, "category"),
              "'" + o.category + "' is not the family's category '" + o.family + "'");
@@ -543,10 +537,10 @@ void validate_scene(const Scene& scene, std::string_view source) {
           if (std::find(expected.begin(), expected.end(), o.parts[p]) == expected.end())
             fail(source, element(child(path, "parts"), p),
                  "'" + o.parts[p] + "' is not a part of family '" + o.family +
-                     "' (its parts: " + join(expected) + ")");
+                     "' (its parts: " + join_names(expected) + ")");
         fail(source, child(path, "parts"),
-             "expected the parts of family '" + o.family + "' in label order: " + join(expected) +
-                 " (got " + join(o.parts) + ")");
+             "expected the parts of family '" + o.family + "' in label order: " +
+                 join_names(expected) + " (got " + join_names(o.parts) + ")");
       }
     } else {
       if (o.category.empty())
@@ -650,8 +644,8 @@ TriMesh scene_object_mesh(const SceneObject& object, const std::filesystem::path
         std::vector<std::string> names;
         for (const auto& e : mesh.label_set.entries) names.push_back(e.name);
         if (names != object.parts)
-          throw InvalidInput(what + ": the scene's parts (" + join(object.parts) +
-                             ") are not the mesh's labels (" + join(names) + ")");
+          throw InvalidInput(what + ": the scene's parts (" + join_names(object.parts) +
+                             ") are not the mesh's labels (" + join_names(names) + ")");
       } else {
         for (const std::string& p : object.parts) mesh.label_set.add(p);
         validate(mesh, what);  // labels must now fit the parts

@@ -11,6 +11,7 @@
 
 #include "partgrasp/engine/convex_hull.hpp"
 #include "partgrasp/engine/error.hpp"
+#include "partgrasp/engine/file_bytes.hpp"
 #include "partgrasp/engine/random.hpp"
 #include "partgrasp/pipeline/synth/object_families.hpp"
 
@@ -55,9 +56,7 @@ void check_options(const ComposeOptions& o, const std::vector<std::string>& know
   if (o.object_count < 0) bad("object_count " + std::to_string(o.object_count) + ", expected >= 0");
   for (std::size_t i = 0; i < o.categories.size(); ++i) {
     if (std::find(known.begin(), known.end(), o.categories[i]) == known.end()) {
-      std::string list;
-      for (const std::string& k : known) list += (list.empty() ? "" : ", ") + k;
-      bad("unknown category '" + o.categories[i] + "' (known: " + list + ")");
+      bad("unknown category '" + o.categories[i] + "' (known: " + join_names(known) + ")");
     }
     for (std::size_t k = 0; k < i; ++k)
       if (o.categories[k] == o.categories[i])

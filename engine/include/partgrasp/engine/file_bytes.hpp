@@ -13,6 +13,7 @@
 #include <string>
 #include <string_view>
 #include <system_error>
+#include <vector>
 
 namespace partgrasp {
 
@@ -111,6 +112,9 @@ bool parse_number(std::string_view token, T& value) {
 // The shortest text that parse_number reads back to the same double (std::to_chars): what the
 // text writers (pose files, trajectories, timestamps) write.
 std::string shortest_text(double value);
+
+// "a, b, c": names listed in messages ("unknown category 'x' (known: a, b, c)").
+std::string join_names(const std::vector<std::string>& names);
 
 // A short, quoted, printable rendering of a token for error messages ("'abc'", cut at 40 chars).
 std::string quote_token(std::string_view token);
