@@ -12,16 +12,19 @@ namespace {
 
 using namespace partgrasp;
 
-// The scene and its full default scan (32 frames, 640×480, default noise), made once.
+// The scene, its full default scan (32 frames, 640×480, default noise) and the surfel map
+// fused from it, made once for the benchmarks that start from them.
 struct Fixture {
   Scene scene;
   std::vector<DepthFrame> frames;
+  SurfelMap map;
   Fixture() {
     ComposeOptions o;
     o.object_count = 2;
     o.seed = 1;
     scene = compose_scene(o);
     frames = simulate_scene_scan(scene, ".");
+    map = fuse(frames);
   }
 };
 const Fixture& fixture() {
@@ -56,7 +59,7 @@ void BM_Octree(benchmark::State& state) {
 BENCHMARK(BM_Octree)->Unit(benchmark::kMillisecond);
 
 void BM_TableAndClusters(benchmark::State& state) {
-  const SurfelMap map = fuse(fixture().frames);
+  const SurfelMap& map = fixture().map;
   for (auto _ : state) {
     const ObjectClusters c = extract_objects(map.cloud);
     state.counters["clusters"] = double(c.clusters.size());
@@ -67,7 +70,7 @@ BENCHMARK(BM_TableAndClusters)->Unit(benchmark::kMillisecond);
 
 // The filter for one cluster: 40 views of A against the 32 scan poses, occlusion against Σ.
 void BM_ViewpointFilter(benchmark::State& state) {
-  const SurfelMap map = fuse(fixture().frames);
+  const SurfelMap& map = fixture().map;
   const ObjectClusters c = extract_objects(map.cloud);
   const RayScene occluders = make_occluder_scene(map.cloud);
   const std::vector<Camera> views = make_param_views(c.clusters[0], bish_pa_params("P1"));
@@ -82,7 +85,7 @@ void BM_ViewpointFilter(benchmark::State& state) {
 BENCHMARK(BM_ViewpointFilter)->Unit(benchmark::kMicrosecond);
 
 void BM_OccluderScene(benchmark::State& state) {
-  const SurfelMap map = fuse(fixture().frames);
+  const SurfelMap& map = fixture().map;
   for (auto _ : state) benchmark::DoNotOptimize(make_occluder_scene(map.cloud).committed());
 }
 BENCHMARK(BM_OccluderScene)->Unit(benchmark::kMillisecond);
