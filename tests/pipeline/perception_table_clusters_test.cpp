@@ -3,6 +3,7 @@
 // every surfel.
 #include "partgrasp/pipeline/perception/table_clusters.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <set>
@@ -254,6 +255,49 @@ TEST(ExtractObjects, SameResultOnAnyThreadCountAndRun) {
   ObjectOptions raw;
   raw.voxel_leaf = 0.f;
   expect_one_cluster_per_object(s, extract_objects(s.cloud, raw), 3);
+}
+
+// A flat object (a 2.4 cm tall slab, like a hammer lying on its side) on a table of noise σ:
+// the automatic cut is 4 σ̂ (floored), so the cluster keeps the slab's surfels from there up —
+// the paper's 2 cm band would keep only its top 4 mm.
+TEST(ExtractObjects, FlatObjectsKeepTheirLowerPart) {
+  for (const float sigma : {0.0005f, 0.003f}) {
+    Scene s;
+    add_table(s, 20000, 0.4f, 0.3f, 0.f, Eigen::Vector3f::UnitZ(), sigma, 21);
+    // The slab's sides, 12 cm × 4 cm × 2.4 cm, sampled every 2 mm.
+    for (float z = 0.001f; z <= 0.024f; z += 0.002f)
+      for (float x = -0.06f; x <= 0.06f; x += 0.002f) {
+        s.add({x, -0.02f, z}, -Eigen::Vector3f::UnitY(), 0);
+        s.add({x, 0.02f, z}, Eigen::Vector3f::UnitY(), 0);
+      }
+    for (float y = -0.02f; y <= 0.02f; y += 0.002f)
+      for (float x = -0.06f; x <= 0.06f; x += 0.002f) s.add({x, y, 0.024f}, {0, 0, 1}, 0);
+
+    const ObjectClusters r = extract_objects(s.cloud);
+    SCOPED_TRACE("sigma " + std::to_string(sigma));
+    EXPECT_NEAR(r.table_sigma, sigma, 0.25 * sigma);
+    const float expected = std::clamp(4.f * r.table_sigma, 0.008f, 0.02f);
+    EXPECT_FLOAT_EQ(r.min_height, expected);
+    ASSERT_EQ(r.clusters.size(), 1u);
+    // Exactly the slab's surfels above the cut, no table surfel.
+    std::size_t above = 0;
+    for (std::size_t i = 0; i < s.cloud.size(); ++i)
+      if (s.owner[i] == 0 && s.cloud.position(i).z() > expected) ++above;
+    EXPECT_EQ(r.clusters[0].size(), above);
+    for (std::int32_t i : r.indices[0]) EXPECT_EQ(s.owner[std::size_t(i)], 0);
+
+    // An explicit height is taken as given.
+    ObjectOptions o;
+    o.min_height = 0.02f;
+    const ObjectClusters paper = extract_objects(s.cloud, o);
+    EXPECT_FLOAT_EQ(paper.min_height, 0.02f);
+    ASSERT_EQ(paper.clusters.size(), 1u);
+    std::size_t above_2cm = 0;
+    for (std::size_t i = 0; i < s.cloud.size(); ++i)
+      if (s.owner[i] == 0 && s.cloud.position(i).z() > 0.02f) ++above_2cm;
+    EXPECT_EQ(paper.clusters[0].size(), above_2cm);
+    EXPECT_LT(above_2cm, above);
+  }
 }
 
 TEST(ExtractObjects, ObjectsBesideTheTableAreDropped) {

@@ -17,6 +17,8 @@ void find_objects(Perception& p, std::span<const Eigen::Isometry3f> scan_poses,
   ObjectClusters clusters = extract_objects(p.map.cloud, options.objects);
   p.times.clusters = seconds_since(t0);
   p.table = clusters.table;
+  p.table_sigma = clusters.table_sigma;
+  p.objects_min_height = clusters.min_height;
 
   t0 = std::chrono::steady_clock::now();
   const bool filter = options.viewpoint_filter && !scan_poses.empty();

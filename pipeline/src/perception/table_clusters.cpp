@@ -227,8 +227,10 @@ ObjectClusters extract_objects(const SurfelCloud& scene, const ObjectOptions& o)
     throw InvalidInput("ObjectOptions.voxel_leaf: " + std::to_string(o.voxel_leaf) +
                        " m, expected a finite value >= 0");
   if (!std::isfinite(o.min_height) || !std::isfinite(o.max_height) ||
-      !std::isfinite(o.extent_margin))
-    throw InvalidInput("ObjectOptions: min_height, max_height and extent_margin must be finite");
+      !std::isfinite(o.extent_margin) || !std::isfinite(o.min_height_floor))
+    throw InvalidInput(
+        "ObjectOptions: min_height, min_height_floor, max_height and extent_margin must be "
+        "finite");
   if (o.min_cluster_points < 0 || o.max_cluster_points < o.min_cluster_points)
     throw InvalidInput("ObjectOptions: expected 0 <= min_cluster_points <= max_cluster_points");
 
@@ -238,7 +240,6 @@ ObjectClusters extract_objects(const SurfelCloud& scene, const ObjectOptions& o)
   const TablePlane& plane = out.table.plane;
   const Eigen::Vector3d n = plane.normal_W.cast<double>();
   const double d = plane.offset;
-  const double min_h = o.min_height < 0.f ? double(o.table.distance_threshold) : o.min_height;
   const double max_h = o.max_height;
 
   // The table's extent: the convex hull of its inliers in plane coordinates (u, v).
@@ -247,20 +248,37 @@ ObjectClusters extract_objects(const SurfelCloud& scene, const ObjectOptions& o)
           .cross(n)
           .normalized();
   const Eigen::Vector3d v = n.cross(u);
-  std::vector<Eigen::Vector2d> hull;
-  if (o.within_table_extent) {
-    std::vector<Eigen::Vector2d> uv;
-    uv.reserve(out.table.inliers.size());
-    // Inliers facing up only: the feet of objects beside the table are inliers too, and would
-    // stretch the hull out to them.
-    const double cos_max = std::cos(double(o.table.max_angle_deg) * M_PI / 180.0);
-    for (std::int32_t i : out.table.inliers) {
-      if (scene.normal(std::size_t(i)).cast<double>().dot(n) < cos_max) continue;
-      const Eigen::Vector3d p = scene.position(std::size_t(i)).cast<double>();
-      uv.emplace_back(u.dot(p), v.dot(p));
-    }
-    hull = convex_hull_2d(std::move(uv));
+  // Inliers facing up only, for the table's extent and thickness: the feet of objects beside the
+  // table are inliers too, and would stretch the hull out to them; the lower sides of objects
+  // on it are inliers too, and would thicken it.
+  std::vector<Eigen::Vector2d> uv;
+  std::vector<double> deviation;
+  uv.reserve(out.table.inliers.size());
+  deviation.reserve(out.table.inliers.size());
+  const double cos_max = std::cos(double(o.table.max_angle_deg) * M_PI / 180.0);
+  for (std::int32_t i : out.table.inliers) {
+    if (scene.normal(std::size_t(i)).cast<double>().dot(n) < cos_max) continue;
+    const Eigen::Vector3d p = scene.position(std::size_t(i)).cast<double>();
+    uv.emplace_back(u.dot(p), v.dot(p));
+    deviation.push_back(std::abs(n.dot(p) + d));
   }
+  // σ̂ = 1.4826 · MAD (the plane is the inliers' least-squares fit, so their median distance is
+  // close to 0 and |distance| is the absolute deviation).
+  double sigma = 0.0;
+  if (!deviation.empty()) {
+    const auto mid = deviation.begin() + std::ptrdiff_t(deviation.size() / 2);
+    std::nth_element(deviation.begin(), mid, deviation.end());
+    sigma = 1.4826 * *mid;
+  }
+  out.table_sigma = float(sigma);
+  const double threshold = o.table.distance_threshold;
+  const double min_h =
+      o.min_height >= 0.f
+          ? double(o.min_height)
+          : std::clamp(4.0 * sigma, std::min(double(o.min_height_floor), threshold), threshold);
+  out.min_height = float(min_h);
+  std::vector<Eigen::Vector2d> hull;
+  if (o.within_table_extent) hull = convex_hull_2d(std::move(uv));
   auto inside_extent = [&](const Eigen::Vector3d& p) {
     if (!o.within_table_extent) return true;
     if (hull.size() < 3) return false;

@@ -48,6 +48,8 @@ struct Perception {
   SurfelMap map;                       // Σ (with per-surfel ground truth when available)
   std::optional<OccupancyMap> octree;  // Ω, when build_octree
   TableFit table;
+  float table_sigma = 0.f;               // ObjectClusters::table_sigma
+  float objects_min_height = 0.f;        // ObjectClusters::min_height: clusters start this high
   std::vector<PerceivedObject> objects;  // in ObjectClusters order
   // Seconds. viewpoint_filter: the filter itself over all clusters (the paper's 0.01 s);
   // occluders: building the Embree scene of Σ it casts against, once per map.

@@ -61,9 +61,13 @@ struct ObjectOptions {
   // Surfels are binned into cubic voxels of this edge (metres) before clustering, and each
   // surfel goes to the cluster of its voxel; 0 clusters the surfels themselves.
   float voxel_leaf = 0.005f;
-  // Kept: surfels with signed distance to the table greater than this (metres); a negative
-  // value means table.distance_threshold, i.e. every table inlier is removed.
+  // Kept: surfels with signed distance to the table greater than this (metres). Negative (the
+  // default): automatic, the table's own thickness in the map, 4 σ̂ clamped into
+  // [min_height_floor, table.distance_threshold], where σ̂ = 1.4826 · MAD of the up-facing
+  // inliers' distances to the plane. The paper removes every inlier of the 2 cm RANSAC band
+  // (th_plane), which cuts the lower 2 cm off every object: all of a hammer lying on its side.
   float min_height = -1.f;
+  float min_height_floor = 0.008f;
   float max_height = 1.0f;  // and at most this far above the table (metres)
   // Kept only when their projection onto the table plane lies inside the convex hull of the
   // table inliers (grown by extent_margin metres): drops what stands beside the table.
@@ -76,6 +80,8 @@ struct ObjectOptions {
 
 struct ObjectClusters {
   TableFit table;
+  float table_sigma = 0.f;  // σ̂: the robust spread of the table's surfels about the plane (m)
+  float min_height = 0.f;   // the height the clusters start at (ObjectOptions::min_height)
   // One cloud per object, each a subset of the scene with all its attributes, in the order of
   // `indices`. Clusters are sorted by surfel count (descending), then by centroid x, y, z.
   std::vector<SurfelCloud> clusters;
