@@ -3,6 +3,7 @@
 #include "partgrasp/pipeline/motion/collision_world.hpp"
 
 #include <cmath>
+#include <memory>
 #include <numbers>
 
 #include <gtest/gtest.h>
@@ -11,6 +12,7 @@
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/engine/random.hpp"
 #include "partgrasp/pipeline/motion/kinematics.hpp"
+#include "partgrasp/pipeline/motion/urdf_robot.hpp"
 #include "partgrasp/pipeline/perception/occupancy_map.hpp"
 
 namespace partgrasp {
@@ -183,6 +185,54 @@ TEST(CollisionWorld, FiltersIgnoreAnObjectOrLetFingersTouchIt) {
   // The table is never ignored.
   single.set_robot(rod.robot, translation(0, 0, -0.45));
   EXPECT_TRUE(single.in_collision(q, {.ignore_object = 0, .fingers_may_touch_object = 0}));
+}
+
+// The built-in ur5's fingers (frozen open at 8.5 cm) posed for a narrower hand: a small cube
+// where an open finger sits blocks the open hand only, a cube where a half-open finger sits
+// blocks the half-open hand only.
+TEST(CollisionWorld, FingersFollowTheGripperOpening) {
+  const RobotModel robot = load_builtin_robot("ur5");
+  ASSERT_DOUBLE_EQ(robot.gripper_opening, 0.085);
+  // Two finger shapes, each sliding along the tool's x towards the tool axis; no other shape
+  // slides.
+  const Eigen::Isometry3d X_TL = robot.X_LT.inverse();
+  int fingers = 0;
+  for (std::size_t l = 0; l < robot.links.size(); ++l)
+    for (const CollisionShape& s : robot.links[l].shapes) {
+      if (s.closing_axis_L.isZero()) continue;
+      ++fingers;
+      EXPECT_EQ(l + 1, robot.links.size());
+      const Eigen::Vector3d axis_T = X_TL.linear() * s.closing_axis_L;
+      const double centre_x = (X_TL * s.X_LS.translation()).x();
+      EXPECT_NEAR(std::abs(axis_T.x()), 1.0, 1e-9);
+      EXPECT_LT(axis_T.x() * centre_x, 0.0) << "the axis points away from the tool axis";
+    }
+  EXPECT_EQ(fingers, 2);
+
+  const Eigen::Isometry3d X_WT = top_down_tool_pose({0.45, 0.1, 0.3});
+  const std::vector<std::vector<double>> qs = solve_ik(robot, X_WT, Eigen::Isometry3d::Identity());
+  ASSERT_FALSE(qs.empty());
+  const std::vector<double>& q = qs.front();
+  const auto world_with_cube_at = [&](double x_T) {
+    auto world = std::make_unique<CollisionWorld>();
+    Eigen::Isometry3d X_WC = X_WT;
+    X_WC.translation() = X_WT * Eigen::Vector3d(x_T, 0, 0);
+    world->add_box(X_WC, Eigen::Vector3d::Constant(0.008), "cube");
+    world->set_robot(robot, Eigen::Isometry3d::Identity());
+    return world;
+  };
+  // Finger centres: ±(opening / 2 + 0.005) along the tool's x.
+  const auto open_finger = world_with_cube_at(0.0475);
+  const auto half_finger = world_with_cube_at(0.02625);
+  const CollisionFilter half{.gripper_opening = 0.0425};
+  EXPECT_TRUE(open_finger->in_collision(q));
+  EXPECT_TRUE(open_finger->in_collision(q, {.gripper_opening = 0.085}));
+  EXPECT_FALSE(open_finger->in_collision(q, half));
+  EXPECT_FALSE(half_finger->in_collision(q));
+  EXPECT_TRUE(half_finger->in_collision(q, half));
+  EXPECT_EQ(half_finger->first_contact(q, half)->other_kind, CollisionContact::Kind::box);
+  EXPECT_THROW(open_finger->in_collision(q, {.gripper_opening = -0.01}), InvalidInput);
+  EXPECT_THROW(open_finger->in_collision(q, {.gripper_opening = std::nan("")}), InvalidInput);
 }
 
 // An 80×60 frame from (0, 0, 1) looking straight down, every pixel at depth 0.59: a floor at

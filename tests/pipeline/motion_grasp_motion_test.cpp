@@ -107,6 +107,11 @@ TEST(GraspMotion, TheCupIsGraspedByItsHandleAndTheExecutorSaysSo) {
       tool_pose(t.world.robot(), motion.waypoints.back(), t.world.robot_base());
   EXPECT_LT((X_WT.translation() - grasps[motion.grasp].X_WG.translation()).norm(), 1e-5);
 
+  // The hand moves opened as wide as the grasp approaches, and the timed trajectory is free as
+  // an executor plays it.
+  EXPECT_EQ(motion.trajectory.gripper_opening, grasps[motion.grasp].diagnostics.opening);
+  EXPECT_FALSE(check_trajectory(t.world, motion.trajectory, 0.005, t.cup).has_value());
+
   SimulatedExecutor executor(t.world, t.truth);
   const ExecutionResult r = executor.execute(motion.trajectory, {"cup", "handle"}, t.cup);
   EXPECT_TRUE(r.success) << r.failure_cause << ": " << r.detail;
@@ -126,6 +131,32 @@ TEST(GraspMotion, GraspsOutOfReachAreReportedNotThrown) {
   ASSERT_EQ(motion.attempts.size(), 2u);
   EXPECT_EQ(motion.attempts[0].outcome, "no IK for the grasp");
   EXPECT_THROW(plan_grasp_motion(t.world, std::vector<double>{0.0}, grasps, t.cup), InvalidInput);
+}
+
+// Grasps rejected by IK cost microseconds and do not use up the planner budget: 25 unreachable
+// grasps ahead of a reachable one, and a budget of one planner call.
+TEST(GraspMotion, UnreachableGraspsDoNotCountAgainstThePlannerBudget) {
+  Tabletop t;
+  ASSERT_GE(t.cup, 0);
+  const SurfelCloud& cup = t.truth[t.cup].cloud;
+  const std::vector<GraspCandidate> cup_grasps =
+      generate_grasps(cup, cup.label_set.find("handle"), t.sigma, nullptr);
+  ASSERT_FALSE(cup_grasps.empty());
+  const GraspMotion reference = plan_grasp_motion(t.world, t.start, cup_grasps, t.cup);
+  ASSERT_TRUE(reference.found());
+
+  GraspCandidate far;
+  far.X_WG = top_down_tool_pose({3.0, 0.0, 0.2});
+  std::vector<GraspCandidate> grasps(25, far);
+  grasps.push_back(cup_grasps[std::size_t(reference.grasp)]);
+  GraspMotionOptions o;
+  o.max_planned_grasps = 1;
+  const GraspMotion motion = plan_grasp_motion(t.world, t.start, grasps, t.cup, o);
+  ASSERT_TRUE(motion.found());
+  EXPECT_EQ(motion.grasp, 25);
+  ASSERT_EQ(motion.attempts.size(), 26u);
+  EXPECT_EQ(motion.attempts[24].outcome, "no IK for the grasp");
+  EXPECT_EQ(motion.attempts[25].outcome, "planned");
 }
 
 }  // namespace

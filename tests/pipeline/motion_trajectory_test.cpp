@@ -140,6 +140,7 @@ TEST(Trajectory, JsonAndCsvRoundTrip) {
   TimedTrajectory t = time_parameterize(random_path(rng, 4, 3), {{1.0, 1.5, 2.0}, {2.0, 2.0, 3.0}},
                                         {.sample_period = 0.008}, names);
   ASSERT_EQ(t.joint_names, names);
+  t.gripper_opening = 0.0425;
   const test::TempDir dir("partgrasp-trajectory");
 
   write_trajectory_json(t, dir / "t.json");
@@ -149,6 +150,7 @@ TEST(Trajectory, JsonAndCsvRoundTrip) {
   EXPECT_EQ(j.positions, t.positions);
   EXPECT_EQ(j.velocities, t.velocities);
   EXPECT_EQ(j.waypoint_times, t.waypoint_times);
+  EXPECT_EQ(j.gripper_opening, t.gripper_opening);
 
   write_trajectory_csv(t, dir / "t.csv");
   const TimedTrajectory c = read_trajectory_csv(dir / "t.csv");
@@ -234,6 +236,13 @@ TEST(Trajectory, BadJsonFilesAreParseErrors) {
   s = good;
   s.replace(s.find("[0, 0.5]"), 8, "[0.5, 0]");
   EXPECT_NE(error(s).find("expected > the previous"), std::string::npos) << error(s);
+  s = good;
+  s.replace(s.find("}"), 1, ", \"gripper_opening\": -0.01}");
+  EXPECT_NE(error(s).find("gripper opening -0.01, expected a finite value >= 0"), std::string::npos)
+      << error(s);
+  s = good;
+  s.replace(s.find("}"), 1, ", \"gripper_opening\": \"wide\"}");
+  EXPECT_NE(error(s).find("gripper_opening: expected a number"), std::string::npos) << error(s);
   s = good;
   s.replace(s.find(", \"velocities\": [[0], [0]]"), 26, "");
   EXPECT_NE(error(s).find("missing field \"velocities\""), std::string::npos) << error(s);

@@ -36,46 +36,26 @@ ExecutionResult SimulatedExecutor::execute(const TimedTrajectory& trajectory, co
   validate(trajectory);  // also refuses an empty trajectory
   ExecutionResult result;
 
-  // 1. The motion: every sample-to-sample segment re-checked finely. The final approach (after
-  //    the waypoint `approach_segments` from the end) may let the fingers touch the target. The
-  //    moving part is the samples up to the approach's start, the approach those from it on (a
-  //    prefix and a suffix of the samples, sharing the one at the start).
-  const std::vector<double>& times = trajectory.times;
-  double approach_start = times.back() + 1.0;  // none
-  const auto& wt = trajectory.waypoint_times;
-  if (options_.approach_segments > 0 && int(wt.size()) > options_.approach_segments)
-    approach_start = wt[wt.size() - 1 - options_.approach_segments];
-  const std::span<const std::vector<double>> samples(trajectory.positions);
-  const std::size_t moving_end =
-      std::size_t(std::upper_bound(times.begin(), times.end(), approach_start) - times.begin());
-  const std::size_t approach_begin =
-      std::size_t(std::lower_bound(times.begin(), times.end(), approach_start) - times.begin());
-  if (auto hit = check_path(world_, samples.first(moving_end), options_.max_joint_step)) {
+  // 1. The motion: every sample-to-sample segment re-checked finely. The final approach (the
+  //    last `approach_segments` waypoint segments) may let the fingers touch the target.
+  if (const auto hit = check_trajectory(world_, trajectory, options_.max_joint_step, target_object,
+                                        options_.approach_segments)) {
     result.failure_cause = "collision";
-    result.collision_time_s = times[hit->segment];
-    result.detail =
-        hit->contact.description + " at t = " + seconds_text(result.collision_time_s) + " s";
+    result.collision_time_s = hit->time_s;
+    result.detail = hit->contact.description +
+                    (hit->during_approach ? " during the final approach at t = " : " at t = ") +
+                    seconds_text(result.collision_time_s) + " s";
     return result;
-  }
-  const std::span<const std::vector<double>> approach = samples.subspan(approach_begin);
-  if (approach.size() >= 2) {
-    CollisionFilter filter;
-    filter.fingers_may_touch_object = target_object;
-    if (auto hit = check_path(world_, approach, options_.max_joint_step, filter)) {
-      result.failure_cause = "collision";
-      result.collision_time_s = times[approach_begin + hit->segment];
-      result.detail = hit->contact.description +
-                      " during the final approach at t = " + seconds_text(result.collision_time_s) +
-                      " s";
-      return result;
-    }
   }
 
   // 2. Close the gripper at the final pose: what lies between the fingers, and what they touch.
   const Eigen::Isometry3d X_WG =
       tool_pose(world_.robot(), trajectory.positions.back(), world_.robot_base()) * options_.X_TG;
   const Eigen::Isometry3d X_GW = X_WG.inverse();
-  const HandBoxes hand = gripper_.boxes(gripper_.max_aperture);
+  const double opening = trajectory.gripper_opening > 0
+                             ? std::min(trajectory.gripper_opening, gripper_.max_aperture)
+                             : gripper_.max_aperture;
+  const HandBoxes jaws = gripper_.boxes(opening);
   const double m = options_.touch_margin;
   std::vector<int> between(truth_.size(), 0), part_points(truth_.size(), 0);
   for (std::size_t o = 0; o < truth_.size(); ++o) {
@@ -83,8 +63,8 @@ ExecutionResult SimulatedExecutor::execute(const TimedTrajectory& trajectory, co
     const int part = cloud.label_set.find(task.part);
     for (std::size_t j = 0; j < cloud.size(); ++j) {
       const Eigen::Vector3d p_G = X_GW * cloud.position(j).cast<double>();
-      const bool touched = hand.closing.contains(p_G, m) || hand.fingers[0].contains(p_G, m) ||
-                           hand.fingers[1].contains(p_G, m);
+      const bool touched = jaws.closing.contains(p_G, m) || jaws.fingers[0].contains(p_G, m) ||
+                           jaws.fingers[1].contains(p_G, m);
       if (!touched) continue;
       ++between[o];
       if (part >= 0 && cloud.has_labels() && cloud.labels[j] == part) ++part_points[o];

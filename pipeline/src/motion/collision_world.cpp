@@ -34,7 +34,8 @@ Eigen::AlignedBox3d aabb_of_box(const Eigen::Isometry3d& X_WS, const Eigen::Vect
 struct LinkShape {
   std::shared_ptr<Geometry> geometry;
   Eigen::Isometry3d X_LS = Eigen::Isometry3d::Identity();
-  Eigen::Vector3d half_extent_S = Eigen::Vector3d::Zero();  // local bounding box
+  Eigen::Vector3d half_extent_S = Eigen::Vector3d::Zero();   // local bounding box
+  Eigen::Vector3d closing_axis_L = Eigen::Vector3d::Zero();  // a finger's (CollisionShape)
 };
 
 struct Obstacle {
@@ -220,6 +221,7 @@ void CollisionWorld::set_robot(const RobotModel& robot, const Eigen::Isometry3d&
       const CollisionShape& shape = link.shapes[s];
       LinkShape out;
       out.X_LS = shape.X_LS;
+      out.closing_axis_L = shape.closing_axis_L;
       out.half_extent_S = half_extents(shape);
       switch (shape.kind) {
         case CollisionShape::Kind::box:
@@ -283,6 +285,14 @@ std::optional<CollisionContact> CollisionWorld::Impl::find_contact(std::span<con
   // link_poses validates q (size, finiteness).
   const std::vector<Eigen::Isometry3d> X_WL = link_poses(*robot, q, X_WB);
 
+  if (!std::isfinite(filter.gripper_opening) || filter.gripper_opening < 0)
+    throw InvalidInput("CollisionFilter.gripper_opening: " +
+                       std::to_string(filter.gripper_opening) + ", expected a finite value >= 0");
+  // How far each finger moves in from the model's open hand.
+  const double finger_shift = filter.gripper_opening > 0 && robot->gripper_opening > 0
+                                  ? 0.5 * (robot->gripper_opening - filter.gripper_opening)
+                                  : 0.0;
+
   const int link_count = int(link_shapes.size());
   std::vector<std::vector<PosedShape>> posed(link_shapes.size());
   for (int l = 0; l < link_count; ++l) {
@@ -291,6 +301,8 @@ std::optional<CollisionContact> CollisionWorld::Impl::find_contact(std::span<con
       PosedShape p;
       p.shape = &s;
       p.X_WS = X_WL[l] * s.X_LS;
+      if (finger_shift != 0.0)
+        p.X_WS.pretranslate(X_WL[l].linear() * (finger_shift * s.closing_axis_L));
       p.aabb_W = aabb_of_box(p.X_WS, s.half_extent_S);
       posed[l].push_back(p);
     }
@@ -398,6 +410,42 @@ std::optional<PathCollision> check_path(const CollisionWorld& world,
       for (std::size_t j = 0; j < dof; ++j) q[j] = k == steps ? b[j] : a[j] + s * (b[j] - a[j]);
       if (auto c = check(w)) return c;
     }
+  }
+  return std::nullopt;
+}
+
+std::optional<TrajectoryCollision> check_trajectory(const CollisionWorld& world,
+                                                    const TimedTrajectory& trajectory,
+                                                    double max_joint_step, int target_object,
+                                                    int approach_segments) {
+  validate(trajectory);
+  if (approach_segments < 0)
+    throw InvalidInput("check_trajectory: approach_segments " + std::to_string(approach_segments) +
+                       ", expected >= 0");
+  // The moving part is the samples up to the approach's start, the approach those from it on
+  // (a prefix and a suffix of the samples, sharing the one at the start).
+  const std::vector<double>& times = trajectory.times;
+  const std::vector<double>& wt = trajectory.waypoint_times;
+  double approach_start = times.back() + 1.0;  // none
+  if (approach_segments > 0 && int(wt.size()) > approach_segments)
+    approach_start = wt[wt.size() - 1 - std::size_t(approach_segments)];
+  const std::span<const std::vector<double>> samples(trajectory.positions);
+  const std::size_t moving_end =
+      std::size_t(std::upper_bound(times.begin(), times.end(), approach_start) - times.begin());
+  const std::size_t approach_begin =
+      std::size_t(std::lower_bound(times.begin(), times.end(), approach_start) - times.begin());
+
+  CollisionFilter hand;
+  hand.gripper_opening = trajectory.gripper_opening;
+  if (auto hit = check_path(world, samples.first(moving_end), max_joint_step, hand))
+    return TrajectoryCollision{times[hit->segment], false, std::move(hit->contact)};
+  const std::span<const std::vector<double>> approach = samples.subspan(approach_begin);
+  if (approach.size() >= 2) {
+    CollisionFilter touch = hand;
+    touch.fingers_may_touch_object = target_object;
+    if (auto hit = check_path(world, approach, max_joint_step, touch))
+      return TrajectoryCollision{times[approach_begin + hit->segment], true,
+                                 std::move(hit->contact)};
   }
   return std::nullopt;
 }

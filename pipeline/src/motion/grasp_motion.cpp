@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/engine/stopwatch.hpp"
@@ -19,23 +20,35 @@ GraspMotion plan_grasp_motion(const CollisionWorld& world, std::span<const doubl
     throw InvalidInput("plan_grasp_motion: start has " + std::to_string(start.size()) +
                        " joint values, the robot " + std::to_string(robot.dof()));
   const Eigen::Isometry3d X_GT = options.X_TG.inverse();
-  CollisionFilter touch_target;
-  touch_target.fingers_may_touch_object = target_object;
 
   GraspMotion out;
-  const int n = std::min<int>(int(grasps.size()), options.max_grasps);
-  for (int g = 0; g < n && !out.found(); ++g) {
-    GraspAttempt attempt{g, ""};
+  int planner_calls = 0;
+  for (int g = 0;
+       g < int(grasps.size()) && !out.found() && planner_calls < options.max_planned_grasps; ++g) {
+    GraspAttempt attempt{g, "", ""};
+    // The hand moves open as wide as the grasp approaches (its pre-grasp opening).
+    const double opening = grasps[g].diagnostics.opening;
+    CollisionFilter hand;
+    hand.gripper_opening = opening;
+    CollisionFilter touch_target = hand;
+    touch_target.fingers_may_touch_object = target_object;
     const Eigen::Isometry3d X_WT_grasp = grasps[g].X_WG * X_GT;
     Eigen::Isometry3d X_WG_pre = grasps[g].X_WG;
     X_WG_pre.translation() -= options.pregrasp_distance * grasps[g].X_WG.linear().col(2);
     const Eigen::Isometry3d X_WT_pre = X_WG_pre * X_GT;
 
     std::vector<std::vector<double>> at_grasp;
-    for (auto& q : solve_ik(robot, X_WT_grasp, world.robot_base(), options.ik))
-      if (!world.in_collision(q, touch_target)) at_grasp.push_back(std::move(q));
+    std::optional<CollisionContact> first_blocked;  // of the first solution in collision
+    for (auto& q : solve_ik(robot, X_WT_grasp, world.robot_base(), options.ik)) {
+      if (!world.in_collision(q, touch_target))
+        at_grasp.push_back(std::move(q));
+      else if (!first_blocked)
+        first_blocked = world.first_contact(q, touch_target);
+    }
     if (at_grasp.empty()) {
       attempt.outcome = "no IK for the grasp";
+      if (first_blocked)
+        attempt.detail = "every solution collides; first: " + first_blocked->description;
       out.attempts.push_back(attempt);
       continue;
     }
@@ -53,7 +66,7 @@ GraspMotion plan_grasp_motion(const CollisionWorld& world, std::span<const doubl
         for (std::size_t j = 0; j < qp.size(); ++j) d = std::max(d, std::abs(qp[j] - qg[j]));
         if (d < best) best = d, nearest = &qp;
       }
-      if (!nearest || best > 1.0 || world.in_collision(*nearest)) continue;
+      if (!nearest || best > 1.0 || world.in_collision(*nearest, hand)) continue;
       const std::vector<std::vector<double>> approach = {*nearest, qg};
       if (check_path(world, approach, options.planner.max_joint_step_recheck, touch_target))
         continue;
@@ -65,19 +78,34 @@ GraspMotion plan_grasp_motion(const CollisionWorld& world, std::span<const doubl
       out.attempts.push_back(attempt);
       continue;
     }
-    const PlanResult plan = plan_motion(world, start, goals, options.planner);
+    ++planner_calls;
+    PlannerOptions planner = options.planner;
+    planner.filter.gripper_opening = opening;
+    const PlanResult plan = plan_motion(world, start, goals, planner);
     if (!plan.solved()) {
       attempt.outcome = plan.reason;
+      out.attempts.push_back(attempt);
+      continue;
+    }
+    std::vector<std::vector<double>> waypoints = plan.path.waypoints;
+    waypoints.push_back(finals[std::size_t(plan.goal_index)]);
+    TimedTrajectory trajectory = time_parameterize(
+        waypoints, joint_limits(robot, options.velocity_scale, options.acceleration_scale));
+    trajectory.gripper_opening = opening;
+    // The samples an executor plays, checked as SimulatedExecutor checks them: a path checked at
+    // one discretisation can graze an obstacle at another.
+    if (const auto hit = check_trajectory(world, trajectory, options.planner.max_joint_step_recheck,
+                                          target_object)) {
+      attempt.outcome = "the timed trajectory collides";
+      attempt.detail = hit->contact.description;
       out.attempts.push_back(attempt);
       continue;
     }
     attempt.outcome = "planned";
     out.attempts.push_back(attempt);
     out.grasp = g;
-    out.waypoints = plan.path.waypoints;
-    out.waypoints.push_back(finals[std::size_t(plan.goal_index)]);
-    out.trajectory = time_parameterize(
-        out.waypoints, joint_limits(robot, options.velocity_scale, options.acceleration_scale));
+    out.waypoints = std::move(waypoints);
+    out.trajectory = std::move(trajectory);
   }
   out.seconds = seconds_since(t0);
   return out;

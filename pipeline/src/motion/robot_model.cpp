@@ -122,6 +122,11 @@ void validate_robot_model(const RobotModel& robot) {
         throw InvalidInput(who + ": link '" + l.name +
                            "': collision shape with non-finite pose or size <= 0");
       }
+      const double axis = s.closing_axis_L.norm();
+      if (!std::isfinite(axis) || (axis != 0 && std::abs(axis - 1) > 1e-9)) {
+        throw InvalidInput(who + ": link '" + l.name +
+                           "': collision shape closing axis is neither zero nor a unit vector");
+      }
     }
   }
   if (!finite_pose(robot.X_LT)) throw InvalidInput(who + ": tool frame X_LT is not finite");

@@ -229,6 +229,9 @@ void validate(const TimedTrajectory& t, std::string_view what) {
   for (std::size_t k = 0; k < t.waypoint_times.size(); ++k)
     if (!std::isfinite(t.waypoint_times[k]))
       throw InvalidInput(w + ": waypoint time " + std::to_string(k) + " is not finite");
+  if (!std::isfinite(t.gripper_opening) || t.gripper_opening < 0)
+    throw InvalidInput(w + ": gripper opening " + shortest_text(t.gripper_opening) +
+                       ", expected a finite value >= 0 (m)");
 }
 
 TrajectoryPoint sample(const TimedTrajectory& t, double time) {
@@ -279,7 +282,8 @@ void write_trajectory_json(const TimedTrajectory& t, const std::filesystem::path
   text += "\n  ],\n  \"velocities\": [";
   for (std::size_t k = 0; k < t.size(); ++k)
     text += (k ? ",\n    " : "\n    ") + row(t.velocities[k]);
-  text += "\n  ],\n  \"waypoint_times\": " + row(t.waypoint_times) + "\n}\n";
+  text += "\n  ],\n  \"waypoint_times\": " + row(t.waypoint_times) +
+          ",\n  \"gripper_opening\": " + shortest_text(t.gripper_opening) + "\n}\n";
   write_file_atomically(path, std::span<const char>(text.data(), text.size()));
 }
 
@@ -340,6 +344,10 @@ TimedTrajectory read_trajectory_json(const std::filesystem::path& path) {
   t.velocities = rows("velocities");
   if (doc.contains("waypoint_times"))
     t.waypoint_times = numbers(doc["waypoint_times"], "waypoint_times");
+  if (doc.contains("gripper_opening")) {
+    if (!doc["gripper_opening"].is_number()) throw fail("gripper_opening: expected a number");
+    t.gripper_opening = doc["gripper_opening"].get<double>();
+  }
   try {
     validate(t, "trajectory");
   } catch (const InvalidInput& e) {

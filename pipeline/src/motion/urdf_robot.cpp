@@ -156,6 +156,7 @@ class Builder {
                          "' and the tool link '" + options_.tool_link + "'");
     }
     robot_.X_LT = X_CK * options_.X_KT;
+    orient_closing_axes();
 
     std::vector<std::array<int, 2>> extra;
     for (const auto& [a, b] : options_.allowed_collisions) {
@@ -167,6 +168,26 @@ class Builder {
   }
 
  private:
+  // The finger shapes of the last link: those that slide on a frozen prismatic joint along the
+  // tool's closing direction x. Each closing axis is turned to point towards the tool's x = 0
+  // plane (closing moves a finger inwards); shapes that slide across x (or sit on the plane),
+  // and all shapes when the model has no gripper opening, are no fingers and get a zero axis.
+  void orient_closing_axes() {
+    const Eigen::Isometry3d X_TL = robot_.X_LT.inverse();
+    for (std::size_t l = 0; l < robot_.links.size(); ++l)
+      for (CollisionShape& s : robot_.links[l].shapes) {
+        if (s.closing_axis_L.isZero()) continue;
+        const double centre_x = (X_TL * s.X_LS.translation()).x();
+        const double axis_x = (X_TL.linear() * s.closing_axis_L).x();
+        const bool finger = l + 1 == robot_.links.size() && robot_.gripper_opening > 0 &&
+                            std::abs(axis_x) > 0.9 && std::abs(centre_x) > 1e-6;
+        if (!finger)
+          s.closing_axis_L.setZero();
+        else if ((axis_x > 0) == (centre_x > 0))
+          s.closing_axis_L = -s.closing_axis_L;
+      }
+  }
+
   int chain_index(const std::string& urdf_link) const {
     const auto it = chain_of_.find(urdf_link);
     if (it == chain_of_.end()) {
@@ -245,7 +266,10 @@ class Builder {
 
   // Adds link K's shapes to the current chain link, K at X_CK, and (recursively) every subtree
   // hanging off K through joints that are not on the root → tool path.
-  void add_link(const urdf::Link& link, const Eigen::Isometry3d& X_CK) {
+  // `slide_C` is the axis of the frozen prismatic joint K hangs from (through any fixed joints),
+  // in the chain link's frame, or zero.
+  void add_link(const urdf::Link& link, const Eigen::Isometry3d& X_CK,
+                const Eigen::Vector3d& slide_C = Eigen::Vector3d::Zero()) {
     RobotLink& chain_link = robot_.links.back();
     chain_of_[link.name] = int(robot_.links.size()) - 1;
     for (const urdf::CollisionSharedPtr& c : link.collision_array) {
@@ -284,13 +308,18 @@ class Builder {
         throw InvalidInput(source_ + ": link '" + link.name +
                            "': collision geometry with a size <= 0, expected > 0");
       }
+      shape.closing_axis_L = slide_C;  // its sign is fixed in build(), once X_LT is known
       chain_link.shapes.push_back(shape);
     }
     for (const urdf::JointSharedPtr& joint : link.child_joints) {
       if (on_path_.count(joint->child_link_name)) continue;  // the chain goes on from here
       const urdf::LinkConstSharedPtr child = model_.getLink(joint->child_link_name);
-      add_link(*child,
-               X_CK * to_isometry(joint->parent_to_joint_origin_transform) * frozen_motion(*joint));
+      const Eigen::Isometry3d X_CJ = X_CK * to_isometry(joint->parent_to_joint_origin_transform);
+      const Eigen::Isometry3d motion = frozen_motion(*joint);  // throws for a zero axis
+      Eigen::Vector3d slide = slide_C;
+      if (joint->type == urdf::Joint::PRISMATIC)
+        slide = X_CJ.linear() * to_vector(joint->axis).normalized();
+      add_link(*child, X_CJ * motion, slide);
     }
   }
 

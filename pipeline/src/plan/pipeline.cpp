@@ -100,6 +100,12 @@ void fail(PipelineResult& r, std::string cause, std::string detail) {
 
 }  // namespace
 
+namespace {
+std::string attempt_text(const GraspAttempt& a) {
+  return a.detail.empty() ? a.outcome : a.outcome + ", " + a.detail;
+}
+}  // namespace
+
 PlanningWorld make_planning_world(const Perception& p, const std::optional<Table>& table,
                                   const PipelineOptions& o) {
   PlanningWorld pw;
@@ -372,7 +378,8 @@ PipelineResult Pipeline::plan(Perception perception, const GraspTask& task, Task
     last_detail =
         "none of the " + std::to_string(r.motion.attempts.size()) + " grasps tried on cluster_" +
         std::to_string(target) + " could be planned" +
-        (r.motion.attempts.empty() ? "" : " (last: " + r.motion.attempts.back().outcome + ")");
+        (r.motion.attempts.empty() ? ""
+                                   : " (last: " + attempt_text(r.motion.attempts.back()) + ")");
   }
   if (!r.motion.found()) {
     fail(r, last_cause, last_detail);

@@ -174,8 +174,11 @@ std::string pipeline_result_json(const PipelineResult& r, const PipelineOptions&
                       {"score", g.score},
                       {"opening", g.diagnostics.opening}});
   nlohmann::json attempts = nlohmann::json::array();
-  for (const GraspAttempt& a : r.motion.attempts)
-    attempts.push_back({{"grasp", a.grasp}, {"outcome", a.outcome}});
+  for (const GraspAttempt& a : r.motion.attempts) {
+    nlohmann::json attempt = {{"grasp", a.grasp}, {"outcome", a.outcome}};
+    if (!a.detail.empty()) attempt["detail"] = a.detail;
+    attempts.push_back(std::move(attempt));
+  }
   nlohmann::json chosen = nullptr;
   if (r.target >= 0) {
     const RecognizedCluster& c = r.clusters[r.target];

@@ -31,11 +31,12 @@
 
 #include "partgrasp/engine/surfel_cloud.hpp"
 #include "partgrasp/pipeline/motion/robot_model.hpp"
+#include "partgrasp/pipeline/motion/trajectory.hpp"
 #include "partgrasp/pipeline/perception/occupancy_map.hpp"
 
 namespace partgrasp {
 
-// Which obstacles a query ignores.
+// Which obstacles a query ignores, and how far the hand is open.
 struct CollisionFilter {
   // The surfels of this object id are no obstacle for any robot link (-1: none ignored).
   int ignore_object = -1;
@@ -43,6 +44,10 @@ struct CollisionFilter {
   // — for the last segment into a grasp, where the paper counts touching the part as success.
   // The other links, the table, the octree and all other objects still count. -1: none.
   int fingers_may_touch_object = -1;
+  // The jaw aperture (m) to pose the fingers for: the shapes with a closing axis
+  // (CollisionShape::closing_axis_L) move in by (RobotModel::gripper_opening − this) / 2.
+  // 0: as the model has them (open at gripper_opening).
+  double gripper_opening = 0;
 };
 
 struct RobotCollisionOptions {
@@ -136,5 +141,21 @@ struct PathCollision {
 std::optional<PathCollision> check_path(const CollisionWorld& world,
                                         std::span<const std::vector<double>> waypoints,
                                         double max_joint_step, const CollisionFilter& filter = {});
+
+// Checks a timed trajectory as it is played: its samples, sample to sample at `max_joint_step`
+// (check_path), the hand opened to trajectory.gripper_opening. The samples from the waypoint
+// `approach_segments` before the last on (the final approach into the grasp) may let the fingers
+// touch `target_object` (-1: none may). Returns the first collision's time, whether it is
+// during the approach, and the contact; nullopt when the trajectory is free. Throws
+// InvalidInput as check_path does, and for an invalid trajectory.
+struct TrajectoryCollision {
+  double time_s = 0;             // the sample the colliding segment starts at
+  bool during_approach = false;  // in the final approach
+  CollisionContact contact;
+};
+std::optional<TrajectoryCollision> check_trajectory(const CollisionWorld& world,
+                                                    const TimedTrajectory& trajectory,
+                                                    double max_joint_step, int target_object,
+                                                    int approach_segments = 1);
 
 }  // namespace partgrasp

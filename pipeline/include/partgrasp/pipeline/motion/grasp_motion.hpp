@@ -2,7 +2,8 @@
 // grasp pose, in decreasing order of score ..., and the first successful grasp is selected"):
 // for each grasp, IK of the grasp pose and of a pre-grasp pose backed off along the approach, a
 // straight final approach the fingers may make touching only the target, and an OMPL path from
-// the start to the pre-grasp. The first grasp that plans wins.
+// the start to the pre-grasp. The first grasp that plans wins. The hand moves opened as wide as
+// the grasp approaches (GraspDiagnostics::opening; 0 leaves it as the robot model has it).
 #pragma once
 
 #include <span>
@@ -19,7 +20,10 @@ namespace partgrasp {
 
 struct GraspMotionOptions {
   double pregrasp_distance = 0.10;  // m, back from the grasp along −approach (−z_G)
-  int max_grasps = 20;              // try at most this many grasps, best first
+  // Call the motion planner for at most this many grasps, best first. A grasp with no
+  // collision-free IK solution or no free straight approach is rejected in microseconds and
+  // does not count; only grasps that reach the planner do.
+  int max_planned_grasps = 20;
   PlannerOptions planner;
   IkOptions ik;
   // The gripper frame G relative to the tool frame T (identity for the built-in robot).
@@ -32,6 +36,8 @@ struct GraspAttempt {
   int grasp = -1;
   std::string outcome;  // "planned", "no IK for the grasp", "no IK for the pre-grasp",
                         // "the approach collides", or the planner's reason
+  std::string detail;   // what blocked it, when known ("every solution collides; first: link
+                        // wrist_3 vs box table")
 };
 
 struct GraspMotion {

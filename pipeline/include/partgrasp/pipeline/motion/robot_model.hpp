@@ -23,6 +23,10 @@ struct CollisionShape {
   Eigen::Vector3d size = Eigen::Vector3d::Zero();  // box: full extents; cylinder: (r, r, length)
                                                    // along its z; sphere: (r, r, r)
   Eigen::Isometry3d X_LS = Eigen::Isometry3d::Identity();  // link from shape
+  // A finger's shape: the unit direction, in the link frame, it moves in as the jaws close (zero
+  // for every other shape). A hand of opening w has it shifted by (gripper_opening − w) / 2
+  // along this axis (CollisionFilter::gripper_opening).
+  Eigen::Vector3d closing_axis_L = Eigen::Vector3d::Zero();
 };
 
 struct RobotLink {
@@ -40,7 +44,7 @@ struct RobotJoint {
 
 // The arm: links[0] is the base, joints[i] moves links[i + 1]; the tool frame hangs off the last
 // link at X_LT. Gripper fingers are collision shapes of the last link(s), posed for an open hand
-// of `gripper_opening` (m).
+// of `gripper_opening` (m); shapes with a closing axis can be posed for a narrower one.
 struct RobotModel {
   std::string name;
   std::vector<RobotLink> links;    // joints.size() + 1 (fixed links are merged into their parent)

@@ -44,6 +44,9 @@ struct TimedTrajectory {
   // Times at which the trajectory is at the path's waypoints (from time_parameterize; written
   // to JSON, not to CSV).
   std::vector<double> waypoint_times;
+  // The jaw aperture (m) the hand moves with, open, until it closes at the end (from
+  // plan_grasp_motion; written to JSON, not to CSV). 0: the robot model's open hand.
+  double gripper_opening = 0;
 
   std::size_t size() const { return times.size(); }
   int dof() const { return positions.empty() ? 0 : int(positions.front().size()); }
@@ -80,7 +83,7 @@ void validate(const TimedTrajectory& trajectory, std::string_view what = "trajec
 //
 // JSON: {"format": "partgrasp-joint-trajectory", "version": 1, "joint_names": [...],
 //        "times": [...], "positions": [[...], ...], "velocities": [[...], ...],
-//        "waypoint_times": [...]}
+//        "waypoint_times": [...], "gripper_opening": m}  (the last two optional when reading)
 // CSV:  comment lines start with '#'; a header "time,<name>.position...,<name>.velocity..."
 //       (names j0, j1, ... when the trajectory has none); then one line per sample. Numbers are
 //       written in the shortest form that reads back to the same double.
