@@ -21,6 +21,7 @@
 namespace partgrasp {
 namespace {
 
+constexpr double kPi = 3.14159265358979323846;
 constexpr float kSpacing = 0.005f;
 constexpr float kRadius = 0.003f;
 
@@ -84,13 +85,23 @@ void check_grasp(const GraspCandidate& grasp, const SurfelCloud& target, int lab
   ASSERT_LE(opening, g.max_aperture);
   const HandBoxes hand = g.boxes(opening);
   const Eigen::Isometry3d X_GW = grasp.X_WG.inverse();
+  // No point of any surfel disc (its centre, and rings at r/2 and r) comes within the clearance
+  // of a finger or the palm.
+  const double margin = g.clearance - 1e-9;
   for (const SurfelCloud* cloud : {&scene, &target})
     for (std::size_t i = 0; i < cloud->size(); ++i) {
-      const Eigen::Vector3d p_G = X_GW * cloud->position(i).cast<double>();
+      const Eigen::Vector3d c = cloud->position(i).cast<double>();
+      const Eigen::Vector3d n = cloud->normal(i).cast<double>();
+      const Eigen::Vector3d a = n.unitOrthogonal(), b = n.cross(a);
       const double r = cloud->radii[i];
-      ASSERT_FALSE(hand.fingers[0].contains(p_G, r) || hand.fingers[1].contains(p_G, r) ||
-                   hand.palm.contains(p_G, r))
-          << "surfel " << i << " in the hand at p_G " << p_G.transpose();
+      for (int k = 0; k <= 16; ++k) {
+        const double angle = 2.0 * kPi * k / 8.0;
+        const double rho = k == 16 ? 0.0 : (k < 8 ? r : 0.5 * r);
+        const Eigen::Vector3d p_G = X_GW * (c + rho * (std::cos(angle) * a + std::sin(angle) * b));
+        ASSERT_FALSE(hand.fingers[0].contains(p_G, margin) ||
+                     hand.fingers[1].contains(p_G, margin) || hand.palm.contains(p_G, margin))
+            << "surfel " << i << " reaches into the hand at p_G " << p_G.transpose();
+      }
     }
   int points = 0, part = 0;
   double lo = 1e9, hi = -1e9;

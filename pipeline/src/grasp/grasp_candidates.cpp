@@ -151,7 +151,8 @@ std::vector<int> draw_seeds(std::vector<int> part_points, int count, std::uint64
 struct LocalPoint {
   Eigen::Vector3d p_W;
   Eigen::Vector3d n_W;
-  double inflate;  // radius + clearance
+  double radius;   // the surfel disc's
+  double inflate;  // radius + clearance: a bound on its reach in any direction
   int label;
   int index;
 };
@@ -220,7 +221,10 @@ bool box_is_free(const OccupancyMap& octree, const Eigen::Isometry3d& X_WG, cons
 struct FramePoint {
   Eigen::Vector3d q;
   Eigen::Vector3d n_q;
-  double inflate;
+  // The disc's half extents along the hand's axes plus the clearance: a disc of radius r and unit
+  // normal n reaches r·√(1 − (n·e)²) along a unit axis e (its exact bounding box), so a finger
+  // may slide past a surface facing it as close as the clearance, not the disc radius.
+  Eigen::Vector3d inflate_q;
   int label;
   int index;  // into its cloud
   int local;  // into the seed's gathered points (to_frame's input)
@@ -239,7 +243,12 @@ void to_frame(std::span<const LocalPoint> points, const Eigen::Matrix3d& R_GW,
     const Eigen::Vector3d d = p.p_W - seed_W;
     if (std::abs(R_GW.row(1).dot(d)) > half_height + p.inflate) continue;
     if (std::abs(R_GW.row(0).dot(d)) > half_width + p.inflate) continue;
-    out.push_back({R_GW * (p.p_W - seed_W), R_GW * p.n_W, p.inflate, p.label, p.index, int(k)});
+    const Eigen::Vector3d n_q = R_GW * p.n_W;
+    const Eigen::Vector3d reach =
+        (Eigen::Vector3d::Ones() - n_q.cwiseAbs2()).cwiseMax(0.0).cwiseSqrt() * p.radius;
+    out.push_back({R_GW * (p.p_W - seed_W), n_q,
+                   reach + Eigen::Vector3d::Constant(p.inflate - p.radius), p.label, p.index,
+                   int(k)});
   }
 }
 
@@ -285,12 +294,12 @@ void evaluate_hand(const Context& c, const Eigen::Matrix3d& R_WG, const Eigen::V
   const auto sweep = [&](std::span<const FramePoint> points) {
     for (const FramePoint& point : points) {
       const double x = point.q.x() - offset, y = point.q.y(), z = point.q.z();
-      const double e = point.inflate;
+      const Eigen::Vector3d& e = point.inflate_q;
       for (const GripperBox* box : solid) {
-        if (x < box->min_G.x() - e || x > box->max_G.x() + e) continue;
-        if (y < box->min_G.y() - e || y > box->max_G.y() + e) continue;
-        const double t_enter = z - box->max_G.z() - e;
-        const double t_leave = z - box->min_G.z() + e;
+        if (x < box->min_G.x() - e.x() || x > box->max_G.x() + e.x()) continue;
+        if (y < box->min_G.y() - e.y() || y > box->max_G.y() + e.y()) continue;
+        const double t_enter = z - box->max_G.z() - e.z();
+        const double t_leave = z - box->min_G.z() + e.z();
         if (t_leave < t_min) continue;  // behind the hand at the start: never swept
         if (t_enter <= t_min) {
           start_collides = true;
@@ -427,8 +436,9 @@ SeedResult grasps_from_seed(const Context& c, int seed) {
     grid.for_each_near((p_W.array() - R).matrix(), (p_W.array() + R).matrix(), [&](int j) {
       const Eigen::Vector3d q = position_of(cloud, j);
       if ((q - p_W).squaredNorm() > R * R) return;
-      points.push_back({q, cloud.normal(std::size_t(j)).cast<double>(),
-                        double(cloud.radii[std::size_t(j)]) + o.gripper.clearance,
+      const double radius = cloud.radii[std::size_t(j)];
+      points.push_back({q, cloud.normal(std::size_t(j)).cast<double>(), radius,
+                        radius + o.gripper.clearance,
                         cloud.has_labels() ? cloud.labels[std::size_t(j)] : -1, j});
     });
   };

@@ -45,10 +45,10 @@ struct GraspOptions {
   double backoff = 0.001;
 
   // Acceptance.
-  int min_points = 10;             // target points in the closing region, at least
+  int min_points = 5;              // target points in the closing region, at least
   double min_part_fraction = 0.9;  // of which at least this fraction carry l*
   bool contacts_on_part = true;    // both contact points must carry l*
-  double friction = 0.5;           // μ: contact normals within atan(μ) of ∓closing axis
+  double friction = 0.8;           // μ: contact normals within atan(μ) of ∓closing axis
   double contact_band = 0.003;     // points this close to the outermost one are contact candidates
   // A scene point in the closing region counts as the target's own when a target point lies
   // within this distance (Σ normally holds the target too); any other point rejects the grasp.
