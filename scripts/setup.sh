@@ -25,10 +25,11 @@ else
   exit 1
 fi
 
-# --tests: also what only the test suite needs (Chromium, which draws the plan viewer's page).
+# --tests: also what only the test suite needs (Chromium, which draws the plan viewer's page;
+# clang and its libFuzzer runtime, for the fuzz harnesses' smoke run).
 with_tests=0
 [ "${1:-}" = "--tests" ] && with_tests=1
-[ "$with_tests" = 1 ] && packages+=(chromium)
+[ "$with_tests" = 1 ] && packages+=(chromium clang libclang-rt-14-dev)
 
 export DEBIAN_FRONTEND=noninteractive
 "${sudo_cmd[@]}" apt-get update -q

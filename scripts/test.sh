@@ -6,3 +6,5 @@ cd "$(dirname "$0")/.."
 bash scripts/setup.sh --tests
 bash scripts/build.sh
 ctest --test-dir build --output-on-failure --parallel "$(nproc)" --timeout 900
+# The readers' fuzz harnesses, a few seconds each, so that they build and run (docs/fuzzing.md).
+PARTGRASP_FUZZ_RUNS=20000 PARTGRASP_FUZZ_SEED=1 bash scripts/fuzz.sh

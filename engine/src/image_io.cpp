@@ -99,7 +99,12 @@ void write_png(const std::filesystem::path& path, const RgbImage& image) {
 }
 
 RgbImage read_png(const std::filesystem::path& path) {
-  const cv::Mat bgr = cv::imread(path.string(), cv::IMREAD_COLOR);
+  cv::Mat bgr;
+  try {
+    bgr = cv::imread(path.string(), cv::IMREAD_COLOR);
+  } catch (const cv::Exception& e) {
+    throw ParseError(path.string(), 0, std::string("cannot read as an image: ") + e.what());
+  }
   if (bgr.empty()) throw ParseError(path.string(), 0, "cannot read as an image");
   RgbImage img(bgr.cols, bgr.rows);
   cv::Mat rgb(bgr.rows, bgr.cols, CV_8UC3, img.rgb.data());

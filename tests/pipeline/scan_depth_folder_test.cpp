@@ -10,6 +10,7 @@
 
 #include "partgrasp/engine/depth_png.hpp"
 #include "partgrasp/engine/error.hpp"
+#include "partgrasp/engine/file_bytes.hpp"
 #include "partgrasp/engine/image_io.hpp"
 #include "partgrasp/pipeline/scan/scan_path.hpp"
 #include "partgrasp/pipeline/scan/scan_simulator.hpp"
@@ -66,7 +67,26 @@ TEST(DepthPng, RoundTripAndWrongKinds) {
   expect_error<ParseError>([&] { read_depth_png(dir / "rgb.png"); },
                            {"rgb.png", "expected a 16-bit single-channel image, got 8-bit with 3"});
   test::write_text(dir / "junk.png", "not a png");
-  expect_error<ParseError>([&] { read_depth_png(dir / "junk.png"); }, {"cannot decode"});
+  expect_error<ParseError>([&] { read_depth_png(dir / "junk.png"); }, {"not a PNG file"});
+  // The header is checked before OpenCV sees the data (fuzzing found its decoders allocating
+  // what a 52-byte file claimed): a valid file whose IHDR claims 60000 x 60000 pixels, one cut
+  // inside its header, one whose pixel data is damaged.
+  const std::string png = read_file_bytes(dir / "d.png");
+  std::string big = png;
+  for (const int at : {16, 20}) big.replace(std::size_t(at), 4, std::string("\0\0\xEA\x60", 4));
+  test::write_text(dir / "big.png", big);
+  expect_error<ParseError>([&] { read_depth_png(dir / "big.png"); },
+                           {"big.png", "60000 x 60000 pixels cannot come from a file of"});
+  test::write_text(dir / "cut.png", png.substr(0, 20));
+  expect_error<ParseError>([&] { read_depth_png(dir / "cut.png"); }, {"truncated PNG header"});
+  std::string damaged = png;
+  for (std::size_t i = 41; i < damaged.size() - 12; ++i) damaged[i] = char(0x5A);
+  test::write_text(dir / "damaged.png", damaged);
+  expect_error<ParseError>([&] { read_depth_png(dir / "damaged.png"); }, {"cannot decode"});
+  // OpenCV throws its own exception for an empty buffer (a fuzzing finding).
+  test::write_text(dir / "empty.png", "");
+  expect_error<ParseError>([&] { read_depth_png(dir / "empty.png"); },
+                           {"empty.png", "empty file, expected a 16-bit PNG"});
   expect_error<ParseError>([&] { read_depth_png(dir / "none.png"); }, {"none.png", "cannot open"});
   img.values.pop_back();
   expect_error<InvalidInput>([&] { write_depth_png(dir / "e.png", img); }, {"expected width"});

@@ -16,10 +16,14 @@ struct DepthImage16 {
   std::vector<std::uint16_t> values;
 };
 
-// Reads a PNG (or any format OpenCV decodes losslessly) that holds exactly one 16-bit channel.
-// Throws ParseError(path, 0, ...): "cannot open" for a missing or unreadable file, "cannot decode
-// as an image" for bytes that are no image, and "expected a 16-bit single-channel image, got
-// <bits>-bit with <C> channel(s)" for e.g. an 8-bit or RGB PNG.
+// Reads a PNG that holds exactly one 16-bit channel. Its header (signature and IHDR) is checked
+// here before OpenCV decodes it, so that a small file cannot make the decoder allocate what its
+// header claims. Throws ParseError(path, 0, ...): "cannot open" for a missing or unreadable file,
+// "empty file" / "not a PNG file" / "truncated PNG header" / "bad IHDR" for bytes that are no
+// PNG, "expected a 16-bit single-channel image, got <bits>-bit with <C> channel(s)" for e.g. an
+// 8-bit or RGB PNG, "<W> x <H> pixels cannot come from a file of <N> bytes" when the header
+// claims more than deflate can expand the file to (1032:1), "cannot decode as an image" for
+// damaged image data.
 DepthImage16 read_depth_png(const std::filesystem::path& path);
 
 // Writes the image as a 16-bit grey PNG, atomically (engine/atomic_file.hpp). Throws
