@@ -223,8 +223,12 @@ TEST(Trajectory, BadJsonFilesAreParseErrors) {
       R"( "positions": [[0], [1]], "velocities": [[0], [0]]})";
   EXPECT_EQ(error(good), "");
   EXPECT_NE(error("{\n\"format\": \n"), "");  // syntax
-  EXPECT_NE(error(R"({"format": "other", "version": 1})").find("format"), std::string::npos);
+  // A number beyond a double: nlohmann throws out_of_range, not parse_error (a fuzzing finding).
   std::string s = good;
+  s.replace(s.find("[0, 0.5]"), 8, "[0, 1e400]");
+  EXPECT_NE(error(s).find("invalid JSON"), std::string::npos) << error(s);
+  EXPECT_NE(error(R"({"format": "other", "version": 1})").find("format"), std::string::npos);
+  s = good;
   s.replace(s.find("\"version\": 1"), 12, "\"version\": 2");
   EXPECT_NE(error(s).find("version"), std::string::npos);
   s = good;

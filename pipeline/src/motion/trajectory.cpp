@@ -298,6 +298,10 @@ TimedTrajectory read_trajectory_json(const std::filesystem::path& path) {
     const auto line =
         1 + std::count(text.begin(), text.begin() + std::ptrdiff_t(byte > 0 ? byte - 1 : 0), '\n');
     throw ParseError(file, line, std::string("invalid JSON: ") + e.what());
+  } catch (const nlohmann::json::exception& e) {
+    // e.g. out_of_range for a number beyond double (found by fuzzing:
+    // tests/data/fuzz-regressions/trajectory_json/)
+    throw ParseError(file, 0, std::string("invalid JSON: ") + e.what());
   }
   const auto fail = [&](const std::string& what) { return ParseError(file, 0, what); };
   if (!doc.is_object()) throw fail("expected a JSON object at the top level");
