@@ -151,8 +151,7 @@ std::vector<int> draw_seeds(std::vector<int> part_points, int count, std::uint64
 struct LocalPoint {
   Eigen::Vector3d p_W;
   Eigen::Vector3d n_W;
-  double radius;   // the surfel disc's
-  double inflate;  // radius + clearance: a bound on its reach in any direction
+  double radius;  // the surfel disc's
   int label;
   int index;
 };
@@ -232,23 +231,24 @@ struct FramePoint {
 
 // The local points a hand of orientation R_WG might touch: those whose |q.y| is within the
 // hand's half height (palm or finger, whichever is larger) and |q.x| within its half width
-// (plus the largest offset) plus their inflation. The others can neither collide nor lie in
-// the closing region, whatever the slide, offset or opening.
+// (plus the largest offset) plus their reach (radius + clearance, a bound in any direction).
+// The others can neither collide nor lie in the closing region, whatever the slide, offset or
+// opening.
 void to_frame(std::span<const LocalPoint> points, const Eigen::Matrix3d& R_GW,
               const Eigen::Vector3d& seed_W, double half_width, double half_height,
-              std::vector<FramePoint>& out) {
+              double clearance, std::vector<FramePoint>& out) {
   out.clear();
   for (std::size_t k = 0; k < points.size(); ++k) {
     const LocalPoint& p = points[k];
     const Eigen::Vector3d d = p.p_W - seed_W;
-    if (std::abs(R_GW.row(1).dot(d)) > half_height + p.inflate) continue;
-    if (std::abs(R_GW.row(0).dot(d)) > half_width + p.inflate) continue;
+    const double bound = p.radius + clearance;
+    if (std::abs(R_GW.row(1).dot(d)) > half_height + bound) continue;
+    if (std::abs(R_GW.row(0).dot(d)) > half_width + bound) continue;
     const Eigen::Vector3d n_q = R_GW * p.n_W;
     const Eigen::Vector3d reach =
         (Eigen::Vector3d::Ones() - n_q.cwiseAbs2()).cwiseMax(0.0).cwiseSqrt() * p.radius;
-    out.push_back({R_GW * (p.p_W - seed_W), n_q,
-                   reach + Eigen::Vector3d::Constant(p.inflate - p.radius), p.label, p.index,
-                   int(k)});
+    out.push_back(
+        {R_GW * d, n_q, reach + Eigen::Vector3d::Constant(clearance), p.label, p.index, int(k)});
   }
 }
 
@@ -436,9 +436,8 @@ SeedResult grasps_from_seed(const Context& c, int seed) {
     grid.for_each_near((p_W.array() - R).matrix(), (p_W.array() + R).matrix(), [&](int j) {
       const Eigen::Vector3d q = position_of(cloud, j);
       if ((q - p_W).squaredNorm() > R * R) return;
-      const double radius = cloud.radii[std::size_t(j)];
-      points.push_back({q, cloud.normal(std::size_t(j)).cast<double>(), radius,
-                        radius + o.gripper.clearance,
+      points.push_back({q, cloud.normal(std::size_t(j)).cast<double>(),
+                        double(cloud.radii[std::size_t(j)]),
                         cloud.has_labels() ? cloud.labels[std::size_t(j)] : -1, j});
     });
   };
@@ -465,8 +464,9 @@ SeedResult grasps_from_seed(const Context& c, int seed) {
       R_WG.col(1) = z.cross(x);
       R_WG.col(2) = z;
       const Eigen::Matrix3d R_GW = R_WG.transpose();
-      to_frame(scene_points, R_GW, p_W, half_width, half_height, scene_frame);
-      to_frame(target_points, R_GW, p_W, half_width, half_height, target_frame);
+      to_frame(scene_points, R_GW, p_W, half_width, half_height, o.gripper.clearance, scene_frame);
+      to_frame(target_points, R_GW, p_W, half_width, half_height, o.gripper.clearance,
+               target_frame);
       for (const double offset : o.offsets)
         for (const double fraction : o.opening_fractions)
           evaluate_hand(c, R_WG, p_W, offset, fraction * o.gripper.max_aperture, seed, scene_frame,
