@@ -23,7 +23,7 @@ ninja -C "$build" fuzz_targets >/dev/null
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
   targets=(mesh_off mesh_obj mesh_ply cloud_pcd cloud_ply gzip lzf psb_labels depth_png
-    trajectory_json trajectory_csv)
+    trajectory_json trajectory_csv scene_json pose_text part_dataset urdf)
 fi
 seeds="$build/seeds"
 rm -rf "$seeds"

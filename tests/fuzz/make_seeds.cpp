@@ -12,7 +12,14 @@
 #include "partgrasp/engine/depth_png.hpp"
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/engine/mesh_io.hpp"
+#include "partgrasp/kernels/label_transfer.hpp"
+#include "partgrasp/kernels/slabs.hpp"
 #include "partgrasp/pipeline/motion/trajectory.hpp"
+#include "partgrasp/pipeline/motion/urdf_robot.hpp"
+#include "partgrasp/pipeline/recognition/part_dataset.hpp"
+#include "partgrasp/pipeline/scan/scan_path.hpp"
+#include "partgrasp/pipeline/synth/object_families.hpp"
+#include "partgrasp/pipeline/synth/scene.hpp"
 
 namespace fs = std::filesystem;
 using namespace partgrasp;
@@ -44,6 +51,55 @@ SurfelCloud cloud() {
     for (int k = 0; k < 3; ++k) c.colors.push_back(std::uint8_t(20 * i + 7 * k));
   }
   return c;
+}
+
+// A one-category dataset of two 16 x 16 images: a square with a notch (labels 0 and 1) and a
+// ring, so the seeds hold slabs with holes and more than one label run per row.
+PartDataset tiny_dataset() {
+  PartDataset ds;
+  ds.params = bish_pa_params("P1");
+  ds.params.image_size = 16;
+  ds.categories.push_back({"cup", {"body", "handle"}, {0}, {0}});
+  ds.clouds.push_back({"cup_0", 0, 0, 2});
+  const int n = ds.params.image_size;
+  for (int view = 0; view < 2; ++view) {
+    std::vector<std::uint8_t> mask(n * n, 0);
+    std::vector<std::int16_t> labels(n * n, 0);
+    for (int r = 3; r < 13; ++r)
+      for (int c = 3; c < 13; ++c) {
+        const bool inside =
+            view == 0 ? !(r > 6 && r < 9 && c > 9) : (r < 6 || r > 9 || c < 6 || c > 9);
+        mask[r * n + c] = inside;
+        labels[r * n + c] = inside && c > 8 ? 1 : 0;
+      }
+    DatasetImage im;
+    im.cloud = 0;
+    im.view = view;
+    im.slabs = make_slab_image(MaskView{n, n, mask.data(), n}, ds.params.dataset_slabs, false);
+    im.labels = make_label_run_image(labels, n, n);
+    ds.images.push_back(std::move(im));
+  }
+  return ds;
+}
+
+// A scene of two family objects and an arc scan path.
+Scene tiny_scene() {
+  Scene scene;
+  SceneObject mug;
+  mug.name = "cup_a";
+  mug.category = mug.family = "cup";
+  mug.seed = 3;
+  mug.parts = {"body", "handle"};
+  mug.X_WO.translation() = Eigen::Vector3d(0.1, -0.05, 0);
+  SceneObject hammer = mug;
+  hammer.name = "hammer_b";
+  hammer.category = hammer.family = "hammer";
+  hammer.parts = synth_parts("hammer");
+  hammer.X_WO.linear() = Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  scene.objects = {mug, hammer};
+  scene.scan_path = ScanPath{ScanPath::Kind::arc, {}, ScanArc{}};
+  scene.seed = 11;
+  return scene;
 }
 
 void copy_into(const fs::path& from, const fs::path& dir) {
@@ -120,6 +176,30 @@ int main(int argc, char** argv) {
     write_trajectory_csv(t, work / "trajectory.csv");
     copy_into(work / "trajectory.json", out / "trajectory_json");
     copy_into(work / "trajectory.csv", out / "trajectory_csv");
+
+    // Scene, pose file, part dataset, URDF.
+    fs::create_directories(out / "scene_json");
+    std::ofstream(out / "scene_json" / "two_objects.json", std::ios::binary)
+        << scene_to_json(tiny_scene());
+    std::vector<StampedPose> poses(3);
+    for (int i = 0; i < 3; ++i) {
+      poses[i].timestamp = 0.033 * i;
+      poses[i].X_WS.translation() = Eigen::Vector3d(0.5, 0.1 * i, 0.4);
+      poses[i].X_WS.linear() =
+          Eigen::AngleAxisd(0.3 * i, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+    }
+    write_pose_file(work / "poses.txt", poses);
+    copy_into(work / "poses.txt", out / "pose_text");
+    save_part_dataset(tiny_dataset(), work / "tiny.pgds");
+    copy_into(work / "tiny.pgds", out / "part_dataset");
+    fs::create_directories(out / "urdf");
+    std::ofstream(out / "urdf" / "ur5.urdf", std::ios::binary) << builtin_robot_urdf("ur5");
+    // Each seed is valid: the readers accept it (a seed that fails early would only teach the
+    // fuzzer the first check).
+    read_scene_file(out / "scene_json" / "two_objects.json");
+    read_pose_file(out / "pose_text" / "poses.txt");
+    load_part_dataset(out / "part_dataset" / "tiny.pgds");
+    load_robot_urdf(out / "urdf" / "ur5.urdf");
     fs::remove_all(work);
   } catch (const Error& e) {
     std::fprintf(stderr, "make_seeds: %s\n", e.what());

@@ -1,10 +1,10 @@
-// libFuzzer harness: the trajectory CSV reader (read_trajectory_csv,
-// pipeline/motion/trajectory.hpp), through a scratch file.
+// libFuzzer harness: the trajectory CSV reader (parse_trajectory_csv, which
+// read_trajectory_csv runs on the file's bytes; pipeline/motion/trajectory.hpp).
 #include "fuzz_support.hpp"
 #include "partgrasp/pipeline/motion/trajectory.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  const auto path = partgrasp::fuzz::write_scratch("t.csv", partgrasp::fuzz::as_text(data, size));
-  partgrasp::fuzz::expect_result_or_typed_error([&] { partgrasp::read_trajectory_csv(path); });
+  partgrasp::fuzz::expect_result_or_typed_error(
+      [&] { partgrasp::parse_trajectory_csv(partgrasp::fuzz::as_text(data, size), "t.csv"); });
   return 0;
 }

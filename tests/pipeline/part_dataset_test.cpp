@@ -2,10 +2,12 @@
 #include "partgrasp/pipeline/recognition/part_dataset.hpp"
 
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <random>
 
 #include <gtest/gtest.h>
+#include <zlib.h>
 
 #include "partgrasp/engine/cloud_io.hpp"
 #include "partgrasp/engine/error.hpp"
@@ -125,17 +127,74 @@ TEST(PartDataset, BadFilesGiveTypedErrors) {
   test::write_text(dir / "magic.pgds", "NOTADATASET" + good.substr(11));
   expect_parse_error(dir / "magic.pgds", "magic");
 
+  const auto rebuild = [&](const char* name) {
+    return "rebuild it with `partgrasp dataset build --from SOURCE --out " + (dir / name).string();
+  };
   std::string version = good;
   version[8] = 99;
   test::write_text(dir / "version.pgds", version);
-  expect_parse_error(dir / "version.pgds", "format version 99");
+  expect_parse_error(dir / "version.pgds", "format version 99, this build reads version 2");
+  expect_parse_error(dir / "version.pgds", rebuild("version.pgds"));
 
   for (std::size_t cut : {std::size_t(5), std::size_t(20), good.size() / 2, good.size() - 1}) {
     test::write_text(dir / "cut.pgds", good.substr(0, cut));
     expect_parse_error(dir / "cut.pgds", "truncated");
   }
+  test::write_text(dir / "cut.pgds", good.substr(0, good.size() / 2));
+  expect_parse_error(dir / "cut.pgds", "the file is truncated: " + std::to_string(good.size() / 2) +
+                                           " of the " + std::to_string(good.size()) + " bytes");
+  expect_parse_error(dir / "cut.pgds", rebuild("cut.pgds"));
   test::write_text(dir / "trailing.pgds", good + "x");
   expect_parse_error(dir / "trailing.pgds", "unexpected bytes");
+
+  // One flipped bit anywhere after the header (here: in the JSON, in an image, in the trailer)
+  // is caught by the checksum before anything is parsed.
+  for (std::size_t at : {std::size_t(40), good.size() / 2, good.size() - 2}) {
+    std::string flipped = good;
+    flipped[at] = char(flipped[at] ^ 0x10);
+    test::write_text(dir / "flipped.pgds", flipped);
+    expect_parse_error(dir / "flipped.pgds", "checksum: the file is corrupted (CRC-32 stored");
+    expect_parse_error(dir / "flipped.pgds", "partgrasp dataset build");
+  }
+}
+
+// Rewrites the trailer of a (modified) dataset file so that its checksum matches again: the
+// structure checks behind the checksum must hold on their own.
+std::string with_checksum(std::string file) {
+  file.resize(file.size() - 4);
+  const auto crc = std::uint32_t(
+      crc32(crc32(0L, Z_NULL, 0), reinterpret_cast<const Bytef*>(file.data()), uInt(file.size())));
+  file.append(reinterpret_cast<const char*>(&crc), 4);
+  return file;
+}
+
+TEST(PartDataset, CountsAreBoundedByTheBytesLeft) {
+  // A well-formed, correctly checksummed file whose tables claim 2^40 images, or 2^31 slabs:
+  // refused from the count alone, before anything of that size is allocated.
+  const PartDataset& ds = small_dataset();
+  test::TempDir dir;
+  save_part_dataset(ds, dir / "ds.pgds");
+  const std::string good = file_bytes(dir / "ds.pgds");
+  std::uint32_t json_size;
+  std::memcpy(&json_size, good.data() + 24, 4);
+  const std::size_t image_count_at = 24 + 4 + json_size;
+  std::uint64_t images;
+  std::memcpy(&images, good.data() + image_count_at, 8);
+  ASSERT_EQ(images, ds.images.size());  // the layout the test assumes
+
+  std::string huge = good;
+  const std::uint64_t claim = std::uint64_t{1} << 40;
+  std::memcpy(huge.data() + image_count_at, &claim, 8);
+  test::write_text(dir / "huge.pgds", with_checksum(huge));
+  expect_parse_error(dir / "huge.pgds", "image table: 1099511627776 entries of at least");
+
+  // The first image's row slab count: after cloud, view (4 + 4) and the direction, lines, length.
+  const std::size_t slab_count_at = image_count_at + 8 + 8 + 1 + 4 + 4;
+  std::string slabs = good;
+  const std::uint32_t many = 0x7fffffff;
+  std::memcpy(slabs.data() + slab_count_at, &many, 4);
+  test::write_text(dir / "slabs.pgds", with_checksum(slabs));
+  expect_parse_error(dir / "slabs.pgds", "image 0 rows: 2147483647 entries of at least 26 bytes");
 }
 
 TEST(PartDataset, RejectsUnlabelledAndBadLabels) {

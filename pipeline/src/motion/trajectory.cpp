@@ -288,8 +288,10 @@ void write_trajectory_json(const TimedTrajectory& t, const std::filesystem::path
 }
 
 TimedTrajectory read_trajectory_json(const std::filesystem::path& path) {
-  const std::string file = path.string();
-  const std::string text = read_file_bytes(path);
+  return parse_trajectory_json(read_file_bytes(path), path.string());
+}
+
+TimedTrajectory parse_trajectory_json(std::string_view text, const std::string& file) {
   nlohmann::json doc;
   try {
     doc = nlohmann::json::parse(text);
@@ -383,8 +385,10 @@ void write_trajectory_csv(const TimedTrajectory& t, const std::filesystem::path&
 }
 
 TimedTrajectory read_trajectory_csv(const std::filesystem::path& path) {
-  const std::string file = path.string();
-  const std::string text = read_file_bytes(path);
+  return parse_trajectory_csv(read_file_bytes(path), path.string());
+}
+
+TimedTrajectory parse_trajectory_csv(std::string_view text, const std::string& file) {
 
   const auto split = [](std::string_view line) {
     std::vector<std::string_view> fields;

@@ -1,9 +1,16 @@
-// The part dataset file (part_dataset.hpp): "PGPARTDS", u32 format version, u32 length + JSON
-// (parameters, categories, clouds), u64 image count, then per image its slabs and label runs.
-// Little-endian, fixed-width fields written one by one (no struct padding in the file).
+// The part dataset file (part_dataset.hpp), format version 2:
+//   header   "PGPARTDS", u32 format version, u32 flags (0), u64 file size in bytes;
+//   body     u32 length + JSON (parameters, categories, clouds), u64 image count, then per image
+//            its slabs and label runs;
+//   trailer  u32 CRC-32 (zlib's) of every byte before it.
+// Little-endian, fixed-width fields written one by one (no struct padding in the file). The size
+// and the checksum are checked before anything else is parsed, so a truncated or damaged file is
+// named as such instead of failing somewhere in the middle; every count is then bounded by the
+// bytes left, so no header makes the reader allocate more than the file could hold.
 #include <cstring>
 #include <sstream>
 
+#include <zlib.h>
 #include <nlohmann/json.hpp>
 
 #include "partgrasp/engine/atomic_file.hpp"
@@ -17,6 +24,29 @@ namespace partgrasp {
 namespace {
 
 constexpr char kMagic[8] = {'P', 'G', 'P', 'A', 'R', 'T', 'D', 'S'};
+constexpr std::size_t kHeaderBytes = 8 + 4 + 4 + 8;
+constexpr std::size_t kTrailerBytes = 4;
+// The fewest bytes one element of each table can take in the file (the bound on its count).
+constexpr std::size_t kSlabBytes = 7 * 2 + 3 * 4;
+constexpr std::size_t kRunBytes = 2 * 2;
+constexpr std::size_t kLabelRunBytes = 3 * 2;
+constexpr std::size_t kSlabSetBytes = 1 + 4 * 4;
+constexpr std::size_t kImageBytes = 2 * 4 + 2 * kSlabSetBytes + 3 * 4 + 4;
+
+std::uint32_t crc32_of(std::string_view bytes) {
+  uLong crc = crc32(0L, Z_NULL, 0);
+  // zlib takes uInt lengths; feed large files in pieces.
+  for (std::size_t at = 0; at < bytes.size();) {
+    const std::size_t n = std::min<std::size_t>(bytes.size() - at, std::size_t{1} << 30);
+    crc = crc32(crc, reinterpret_cast<const Bytef*>(bytes.data() + at), uInt(n));
+    at += n;
+  }
+  return std::uint32_t(crc);
+}
+
+std::string rebuild_hint(const std::string& file) {
+  return "; rebuild it with `partgrasp dataset build --from SOURCE --out " + file + "`";
+}
 
 class Writer {
  public:
@@ -52,10 +82,21 @@ class Reader {
     pos_ += n;
     return s;
   }
+  // A table size that the bytes left can hold, each entry taking at least `entry_bytes`.
+  template <typename T>
+  T count(const std::string& element, std::size_t entry_bytes) {
+    const T n = get<T>(element);
+    if (std::uint64_t(n) > remaining() / entry_bytes)
+      fail(element, std::to_string(n) + " entries of at least " + std::to_string(entry_bytes) +
+                        " bytes, but only " + std::to_string(remaining()) + " bytes are left");
+    return n;
+  }
   [[noreturn]] void fail(const std::string& element, const std::string& what) const {
     throw ParseError(file_, 0, element + ": " + what);
   }
+  std::size_t remaining() const { return data_.size() - pos_; }
   bool at_end() const { return pos_ == data_.size(); }
+  const std::string& file() const { return file_; }
 
  private:
   void need(std::size_t n, const std::string& element) const {
@@ -95,7 +136,7 @@ SlabSet read_slab_set(Reader& r, const std::string& element) {
   s.length = r.get<std::int32_t>(element);
   if (s.lines < 0 || s.lines > 32000 || s.length < 0 || s.length > 32000)
     r.fail(element, "image size out of range");
-  const auto count = r.get<std::uint32_t>(element);
+  const auto count = r.count<std::uint32_t>(element, kSlabBytes);
   if (count > std::uint32_t(kMaxSlabs))
     r.fail(element, std::to_string(count) + " slabs, at most " + std::to_string(kMaxSlabs));
   s.slabs.resize(count);
@@ -107,8 +148,7 @@ SlabSet read_slab_set(Reader& r, const std::string& element) {
     k.run_offset = r.get<std::uint32_t>(element);
     k.hole_offset = r.get<std::uint32_t>(element);
   }
-  const auto runs = r.get<std::uint32_t>(element);
-  if (runs > 4u * 32000u * 32u) r.fail(element, "run count out of range");
+  const auto runs = r.count<std::uint32_t>(element, kRunBytes);
   s.runs.resize(runs);
   for (Run& run : s.runs) {
     run.first = r.get<std::int16_t>(element);
@@ -127,68 +167,14 @@ SlabSet read_slab_set(Reader& r, const std::string& element) {
   return s;
 }
 
-}  // namespace
-
-void save_part_dataset(const PartDataset& ds, const std::filesystem::path& path) {
-  nlohmann::json meta;
-  meta["partgrasp_version"] = std::string(version());
-  meta["params"] = nlohmann::json::parse(to_json(ds.params));
-  meta["categories"] = nlohmann::json::array();
-  for (const DatasetCategory& c : ds.categories)
-    meta["categories"].push_back({{"name", c.name},
-                                  {"labels", c.labels},
-                                  {"clouds", c.clouds},
-                                  {"prototypes", c.prototypes}});
-  meta["clouds"] = nlohmann::json::array();
-  for (const DatasetCloud& c : ds.clouds)
-    meta["clouds"].push_back({{"name", c.name},
-                              {"category", c.category},
-                              {"first_image", c.first_image},
-                              {"image_count", c.image_count}});
-  const std::string json = meta.dump();
-
-  write_atomically(path, [&](std::ostream& out) {
-    Writer w(out);
-    w.bytes(kMagic, sizeof kMagic);
-    w.put(PartDataset::kFormatVersion);
-    w.put(std::uint32_t(json.size()));
-    w.bytes(json.data(), json.size());
-    w.put(std::uint64_t(ds.images.size()));
-    for (const DatasetImage& im : ds.images) {
-      w.put(im.cloud);
-      w.put(im.view);
-      write_slab_set(w, im.slabs.rows);
-      write_slab_set(w, im.slabs.cols);
-      w.put(std::int32_t(im.labels.width));
-      w.put(std::int32_t(im.labels.height));
-      w.put(std::uint32_t(im.labels.runs.size()));
-      for (std::uint32_t o : im.labels.offsets) w.put(o);
-      for (const LabelRun& r : im.labels.runs) {
-        w.put(r.first);
-        w.put(r.last);
-        w.put(r.label);
-      }
-    }
-  });
-}
-
-PartDataset load_part_dataset(const std::filesystem::path& path) {
-  const std::string data = read_file_bytes(path);
-  Reader r(data, path.string());
-  const std::string_view magic = r.take(sizeof kMagic, "header");
-  if (std::memcmp(magic.data(), kMagic, sizeof kMagic) != 0)
-    r.fail("header", "not a partgrasp part dataset (expected the magic PGPARTDS)");
-  const auto format = r.get<std::uint32_t>("header");
-  if (format != PartDataset::kFormatVersion)
-    r.fail("header", "format version " + std::to_string(format) + ", this build reads version " +
-                         std::to_string(PartDataset::kFormatVersion) + "; rebuild the dataset");
-  const auto json_size = r.get<std::uint32_t>("header");
+// The body after the header, up to (not including) the trailer.
+PartDataset parse_body(Reader& r) {
+  const auto json_size = r.get<std::uint32_t>("metadata");
   const std::string_view json = r.take(json_size, "metadata");
-
   PartDataset ds;
   try {
     const nlohmann::json meta = nlohmann::json::parse(json);
-    ds.params = bish_pa_params_from_json(meta.at("params").dump(), path.string());
+    ds.params = bish_pa_params_from_json(meta.at("params").dump(), r.file());
     for (const auto& c : meta.at("categories"))
       ds.categories.push_back({c.at("name").get<std::string>(),
                                c.at("labels").get<std::vector<std::string>>(),
@@ -209,9 +195,7 @@ PartDataset load_part_dataset(const std::filesystem::path& path) {
     r.fail("params", e.what());
   }
 
-  const auto count = r.get<std::uint64_t>("image table");
-  if (count > 100'000'000)
-    r.fail("image table", "image count " + std::to_string(count) + " out of range");
+  const auto count = r.count<std::uint64_t>("image table", kImageBytes);
   ds.images.resize(count);
   for (std::uint64_t i = 0; i < count; ++i) {
     const std::string element = "image " + std::to_string(i);
@@ -224,12 +208,15 @@ PartDataset load_part_dataset(const std::filesystem::path& path) {
     im.labels.height = r.get<std::int32_t>(element);
     if (im.labels.width != ds.params.image_size || im.labels.height != ds.params.image_size)
       r.fail(element, "label image size differs from the parameters' image size");
+    if (std::uint64_t(im.labels.height) + 1 > r.remaining() / 4)
+      r.fail(element, "the file ends early (truncated label run offsets)");
     const auto runs = r.get<std::uint32_t>(element);
     im.labels.offsets.resize(std::size_t(im.labels.height) + 1);
     for (auto& o : im.labels.offsets) o = r.get<std::uint32_t>(element);
     if (im.labels.offsets.front() != 0 || im.labels.offsets.back() != runs ||
         !std::is_sorted(im.labels.offsets.begin(), im.labels.offsets.end()))
       r.fail(element, "label run offsets inconsistent");
+    if (runs > r.remaining() / kLabelRunBytes) r.fail(element, "label run count out of range");
     im.labels.runs.resize(runs);
     for (LabelRun& run : im.labels.runs) {
       run.first = r.get<std::int16_t>(element);
@@ -266,6 +253,107 @@ PartDataset load_part_dataset(const std::filesystem::path& path) {
                                                  " but the category has " + std::to_string(labels));
   }
   return ds;
+}
+
+}  // namespace
+
+void save_part_dataset(const PartDataset& ds, const std::filesystem::path& path) {
+  nlohmann::json meta;
+  meta["partgrasp_version"] = std::string(version());
+  meta["params"] = nlohmann::json::parse(to_json(ds.params));
+  meta["categories"] = nlohmann::json::array();
+  for (const DatasetCategory& c : ds.categories)
+    meta["categories"].push_back({{"name", c.name},
+                                  {"labels", c.labels},
+                                  {"clouds", c.clouds},
+                                  {"prototypes", c.prototypes}});
+  meta["clouds"] = nlohmann::json::array();
+  for (const DatasetCloud& c : ds.clouds)
+    meta["clouds"].push_back({{"name", c.name},
+                              {"category", c.category},
+                              {"first_image", c.first_image},
+                              {"image_count", c.image_count}});
+  const std::string json = meta.dump();
+
+  // The body first, in memory: the header records its size and the trailer its checksum.
+  std::ostringstream body_stream;
+  Writer w(body_stream);
+  w.put(std::uint32_t(json.size()));
+  w.bytes(json.data(), json.size());
+  w.put(std::uint64_t(ds.images.size()));
+  for (const DatasetImage& im : ds.images) {
+    w.put(im.cloud);
+    w.put(im.view);
+    write_slab_set(w, im.slabs.rows);
+    write_slab_set(w, im.slabs.cols);
+    w.put(std::int32_t(im.labels.width));
+    w.put(std::int32_t(im.labels.height));
+    w.put(std::uint32_t(im.labels.runs.size()));
+    for (std::uint32_t o : im.labels.offsets) w.put(o);
+    for (const LabelRun& r : im.labels.runs) {
+      w.put(r.first);
+      w.put(r.last);
+      w.put(r.label);
+    }
+  }
+  std::ostringstream header_stream;
+  Writer h(header_stream);
+  h.bytes(kMagic, sizeof kMagic);
+  h.put(PartDataset::kFormatVersion);
+  h.put(std::uint32_t(0));
+  h.put(std::uint64_t(kHeaderBytes + body_stream.view().size() + kTrailerBytes));
+  std::string file = std::move(header_stream).str();
+  file += body_stream.view();
+  const std::uint32_t crc = crc32_of(file);
+
+  write_atomically(path, [&](std::ostream& out) {
+    out.write(file.data(), std::streamsize(file.size()));
+    Writer(out).put(crc);
+  });
+}
+
+PartDataset load_part_dataset(const std::filesystem::path& path) {
+  return parse_part_dataset(read_file_bytes(path), path.string());
+}
+
+PartDataset parse_part_dataset(std::string_view data, const std::string& file) {
+  Reader r(data, file);
+  const std::string hint = rebuild_hint(file);
+  const std::size_t magic_bytes = std::min(data.size(), sizeof kMagic);
+  if (std::memcmp(data.data(), kMagic, magic_bytes) != 0)
+    r.fail("header", "not a partgrasp part dataset (expected the magic PGPARTDS)");
+  r.take(sizeof kMagic, "header");
+  const auto format = r.get<std::uint32_t>("header");
+  if (format != PartDataset::kFormatVersion)
+    r.fail("header", "format version " + std::to_string(format) + ", this build reads version " +
+                         std::to_string(PartDataset::kFormatVersion) + hint);
+  r.get<std::uint32_t>("header");  // flags, none defined
+  const auto size = r.get<std::uint64_t>("header");
+  if (data.size() < size)
+    r.fail("header", "the file is truncated: " + std::to_string(data.size()) + " of the " +
+                         std::to_string(size) + " bytes it was written with" + hint);
+  if (data.size() > size)
+    r.fail("end", "unexpected bytes after the end: " + std::to_string(data.size()) +
+                      " bytes, written with " + std::to_string(size) + hint);
+  if (size < kHeaderBytes + kTrailerBytes)
+    r.fail("header", "file size " + std::to_string(size) + " is below the header and trailer");
+  std::uint32_t stored_crc;
+  std::memcpy(&stored_crc, data.data() + data.size() - kTrailerBytes, kTrailerBytes);
+  const std::uint32_t crc = crc32_of(data.substr(0, data.size() - kTrailerBytes));
+  // The fuzz build (tests/fuzz) skips this one comparison so that mutated files reach the
+  // parser behind it; the common convention of libFuzzer and OSS-Fuzz builds.
+#ifndef FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION
+  if (crc != stored_crc) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "stored %08x, computed %08x", unsigned(stored_crc),
+                  unsigned(crc));
+    r.fail("checksum", std::string("the file is corrupted (CRC-32 ") + buf + ")" + hint);
+  }
+#endif
+  // From here on the trailer is not part of the body.
+  Reader body(data.substr(0, data.size() - kTrailerBytes), file);
+  body.take(kHeaderBytes, "header");
+  return parse_body(body);
 }
 
 }  // namespace partgrasp

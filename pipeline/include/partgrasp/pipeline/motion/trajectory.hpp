@@ -95,5 +95,8 @@ void write_trajectory_json(const TimedTrajectory& trajectory, const std::filesys
 TimedTrajectory read_trajectory_json(const std::filesystem::path& path);
 void write_trajectory_csv(const TimedTrajectory& trajectory, const std::filesystem::path& path);
 TimedTrajectory read_trajectory_csv(const std::filesystem::path& path);
+// The readers' parsers, on text in memory; `file` is the name errors carry.
+TimedTrajectory parse_trajectory_json(std::string_view text, const std::string& file);
+TimedTrajectory parse_trajectory_csv(std::string_view text, const std::string& file);
 
 }  // namespace partgrasp
