@@ -14,8 +14,15 @@ if(PARTGRASP_SANITIZE)
     endif()
   endforeach()
   string(REPLACE ";" "," _list "${_sanitizers}")
-  target_compile_options(partgrasp_flags INTERFACE -fsanitize=${_list} -fno-omit-frame-pointer -g)
+  # -g1 (line tables) is what symbolised sanitizer reports need, and compiles much faster than -g;
+  # add -g to CMAKE_CXX_FLAGS for a debugger.
+  target_compile_options(partgrasp_flags INTERFACE -fsanitize=${_list} -fno-omit-frame-pointer -g1)
   target_link_options(partgrasp_flags INTERFACE -fsanitize=${_list})
+  # GCC's -Wmaybe-uninitialized gives false positives under the sanitizers' instrumentation (in
+  # libstdc++'s <regex>, for one); the normal build keeps the warning.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(partgrasp_flags INTERFACE -Wno-maybe-uninitialized)
+  endif()
 endif()
 
 # A layer's sources: every .cpp in <layer>/src, so a new file needs no CMake edit.

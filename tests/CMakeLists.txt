@@ -31,6 +31,11 @@ foreach(layer kernels engine pipeline)
   endforeach()
 endforeach()
 
+# The programs that run Mesa's EGL driver: no leak check under AddressSanitizer (the file says why).
+foreach(_exe engine_projector_egl_test engine_projector_agreement_test)
+  target_sources(${_exe} PRIVATE support/mesa_leak_check_off.cpp)
+endforeach()
+
 # pcl_convert.hpp is the one engine header that exposes PCL types, so its test (like any user of
 # it) needs PCL's headers itself; the engine keeps PCL private.
 if(TARGET engine_pcl_convert_test)

@@ -220,8 +220,10 @@ void trace_pixel_packets(RTCScene scene, RTCIntersectContext* context, const Cam
         const Eigen::Vector3f d_W = R_WC.col(0) * lx + R_WC.col(1) * ly + R_WC.col(2);
         rh.ray.org_x[k] = c_W.x(), rh.ray.org_y[k] = c_W.y(), rh.ray.org_z[k] = c_W.z();
         rh.ray.dir_x[k] = d_W.x(), rh.ray.dir_y[k] = d_W.y(), rh.ray.dir_z[k] = d_W.z();
-        rh.ray.tnear[k] = 0.f;
-        rh.ray.tfar[k] = std::numeric_limits<float>::infinity();
+        // A padding lane (outside rect) gets an empty interval as well as valid = 0.
+        rh.ray.tnear[k] = valid[k] != 0 ? 0.f : std::numeric_limits<float>::infinity();
+        rh.ray.tfar[k] = valid[k] != 0 ? std::numeric_limits<float>::infinity()
+                                       : -std::numeric_limits<float>::infinity();
         rh.ray.time[k] = 0.f;
         rh.ray.mask[k] = 0xFFFFFFFFu;
         rh.ray.id[k] = unsigned(row * cam.K.width + col);  // the pixel, for filters

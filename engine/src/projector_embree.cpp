@@ -27,6 +27,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -63,7 +64,8 @@ struct ViewFilter {
   Eigen::Matrix3f R_CW;
   Eigen::Vector3f t_CW;
   float fx, fy, cx, cy;
-  int width;  // ray ids are pixel indices row * width + col
+  int width;        // ray ids are pixel indices row * width + col
+  unsigned pixels;  // width * height: ids at or above it are lanes outside the image
 };
 
 // Embree hands the filters the context pointer given to rtcIntersect16 / rtcOccluded16, so the
@@ -112,7 +114,9 @@ bool covers_like_the_splatter(const ViewFilter& view, const RTCFilterFunctionNAr
 void reject_like_the_splatter(const RTCFilterFunctionNArguments* args) {
   const ViewFilter& view = *reinterpret_cast<const ViewContext*>(args->context)->view;
   for (unsigned i = 0; i < args->N; ++i)
-    if (args->valid[i] != 0 && !covers_like_the_splatter(view, args, i)) args->valid[i] = 0;
+    if (args->valid[i] != 0 && (RTCRayN_id(args->ray, args->N, i) >= view.pixels ||
+                                !covers_like_the_splatter(view, args, i)))
+      args->valid[i] = 0;
 }
 
 // The tie pass's occlusion filter: a valid hit of lower index than the pixel shows takes the
@@ -124,8 +128,11 @@ void record_lowest_tied_index(const RTCFilterFunctionNArguments* args) {
   for (unsigned i = 0; i < args->N; ++i) {
     if (args->valid[i] == 0) continue;
     args->valid[i] = 0;
-    if (!covers_like_the_splatter(*context->view, args, i)) continue;
     const unsigned pixel = RTCRayN_id(args->ray, args->N, i);
+    // Embree has been seen (AddressSanitizer, 101 x 67 images) to call this filter for a lane
+    // of the packet's padding below the image, whose id is past the view's planes.
+    if (pixel >= context->view->pixels) continue;
+    if (!covers_like_the_splatter(*context->view, args, i)) continue;
     const auto j = static_cast<std::int32_t>(RTCHitN_primID(args->hit, args->N, i));
     if (j < context->index[pixel]) {
       context->index[pixel] = j;
@@ -178,7 +185,8 @@ class EmbreeProjector final : public Projector {
                     cam.K.fy,
                     cam.K.cx,
                     cam.K.cy,
-                    w};
+                    w,
+                    unsigned(w) * unsigned(h)};
     }
 
     const int tiles_x = tiles_across(w), tiles_y = tiles_across(h);
@@ -205,7 +213,9 @@ class EmbreeProjector final : public Projector {
               bool any = false;
               for (int k = 0; k < kLanes; ++k) {
                 if (valid[k] == 0 || rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) {
-                  valid[k] = 0;
+                  valid[k] = 0;  // not recast: off, with an empty interval
+                  rh.ray.tnear[k] = std::numeric_limits<float>::infinity();
+                  rh.ray.tfar[k] = -std::numeric_limits<float>::infinity();
                   continue;
                 }
                 const unsigned pixel = rh.ray.id[k];

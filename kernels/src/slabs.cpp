@@ -347,8 +347,12 @@ std::vector<LineRange> persistence_ref(const LineTable& table, int target,
     RefLinks compact_links(int(nodes.size()));
     std::vector<int> order(nodes.size());
     std::iota(order.begin(), order.end(), 0);
-    std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
-      return nodes[std::size_t(a)].min < nodes[std::size_t(b)].min;
+    // Ascending min, ties by index: what a stable sort of the ascending indices gives. (std::sort
+    // with the explicit tie-break: libstdc++'s stable_sort buffer trips AddressSanitizer's
+    // new/free mismatch check, scripts/sanitize.sh.)
+    std::sort(order.begin(), order.end(), [&](int a, int b) {
+      const auto ka = nodes[std::size_t(a)].min, kb = nodes[std::size_t(b)].min;
+      return ka < kb || (ka == kb && a < b);
     });
     for (int i : order) {
       const RefNode& node = nodes[std::size_t(i)];
@@ -433,8 +437,11 @@ class CleanMerger {
     order.reserve(std::size_t(live_));
     for (int i = 0; i < int(nodes_.size()); ++i)
       if (nodes_[i].live) order.push_back(i);
-    std::stable_sort(order.begin(), order.end(),
-                     [&](int a, int b) { return nodes_[a].min() < nodes_[b].min(); });
+    // Ascending min, ties by index (as stable_sort would order the ascending indices).
+    std::sort(order.begin(), order.end(), [&](int a, int b) {
+      const auto ka = nodes_[a].min(), kb = nodes_[b].min();
+      return ka < kb || (ka == kb && a < b);
+    });
     for (int i : order)
       if (nodes_[i].live && nodes_[i].height() <= max_lines) merge(i);
   }

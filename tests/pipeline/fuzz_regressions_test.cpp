@@ -16,6 +16,10 @@
 #include "partgrasp/engine/file_bytes.hpp"
 #include "partgrasp/engine/mesh_io.hpp"
 #include "partgrasp/pipeline/motion/trajectory.hpp"
+#include "partgrasp/pipeline/motion/urdf_robot.hpp"
+#include "partgrasp/pipeline/recognition/part_dataset.hpp"
+#include "partgrasp/pipeline/scan/scan_path.hpp"
+#include "partgrasp/pipeline/synth/scene.hpp"
 #include "test_support.hpp"
 
 namespace partgrasp {
@@ -51,6 +55,10 @@ const std::map<std::string, Reader>& readers() {
       {"trajectory_json",
        [](auto& in, auto& s) { read_trajectory_json(copy_as(in, s, "x.json")); }},
       {"trajectory_csv", [](auto& in, auto& s) { read_trajectory_csv(copy_as(in, s, "x.csv")); }},
+      {"scene_json", [](auto& in, auto&) { parse_scene_json(read_file_bytes(in), "x.json"); }},
+      {"pose_text", [](auto& in, auto&) { parse_pose_text(read_file_bytes(in), "x.txt"); }},
+      {"part_dataset", [](auto& in, auto&) { parse_part_dataset(read_file_bytes(in), "x.pgds"); }},
+      {"urdf", [](auto& in, auto&) { parse_robot_urdf(read_file_bytes(in), "x.urdf"); }},
   };
   return r;
 }

@@ -171,6 +171,16 @@ TEST(UrdfRobot, ElementErrorsNameTheElement) {
   EXPECT_TRUE(contains(msg, "r.urdf: no revolute joint")) << msg;
 }
 
+TEST(UrdfRobot, AJointLoopIsRefusedNotWalkedForever) {
+  // Found by fuzzing: urdfdom accepts a joint whose parent is its own child.
+  const std::filesystem::path loop =
+      test::test_data_dir() / "fuzz-regressions" / "urdf" / "joint-loop.urdf";
+  UrdfLoadOptions o;
+  o.tool_link = "tool";
+  const std::string msg = test::error_of<InvalidInput>([&] { load_robot_urdf(loop, o); });
+  EXPECT_TRUE(contains(msg, "joint-loop.urdf: link 'tool' is its own ancestor")) << msg;
+}
+
 TEST(UrdfRobot, JointsOffTheChainAreFrozen) {
   // A prismatic finger on l1, off the chain to "tip": frozen at 0 clamped into [0.01, 0.05], or
   // at the value given.

@@ -121,10 +121,18 @@ class Builder {
 
     // The path root → tool as the joints crossed, in order.
     std::vector<urdf::JointConstSharedPtr> path;
-    for (urdf::LinkConstSharedPtr l = tool; l->parent_joint;
-         l = model_.getLink(l->parent_joint->parent_link_name)) {
+    for (urdf::LinkConstSharedPtr l = tool; l->parent_joint;) {
+      // urdfdom accepts a joint whose parent is its own child (or a descendant): a loop the
+      // walk to the root would never leave (found by fuzzing, tests/data/fuzz-regressions).
+      if (!on_path_.insert(l->name).second)
+        throw InvalidInput(source_ + ": link '" + l->name +
+                           "' is its own ancestor (the joints form a loop, not a tree)");
       path.push_back(l->parent_joint);
-      on_path_.insert(l->name);
+      const urdf::LinkConstSharedPtr parent = model_.getLink(l->parent_joint->parent_link_name);
+      if (!parent)
+        throw InvalidInput(source_ + ": joint '" + l->parent_joint->name + "': parent link '" +
+                           l->parent_joint->parent_link_name + "' is not a link of the URDF");
+      l = parent;
     }
     on_path_.insert(root->name);
     std::reverse(path.begin(), path.end());
@@ -270,6 +278,9 @@ class Builder {
   // in the chain link's frame, or zero.
   void add_link(const urdf::Link& link, const Eigen::Isometry3d& X_CK,
                 const Eigen::Vector3d& slide_C = Eigen::Vector3d::Zero()) {
+    if (!added_.insert(link.name).second)
+      throw InvalidInput(source_ + ": link '" + link.name +
+                         "' is reached twice (the joints form a loop, not a tree)");
     RobotLink& chain_link = robot_.links.back();
     chain_of_[link.name] = int(robot_.links.size()) - 1;
     for (const urdf::CollisionSharedPtr& c : link.collision_array) {
@@ -327,6 +338,7 @@ class Builder {
   std::string source_;
   const UrdfLoadOptions& options_;
   std::set<std::string> on_path_;
+  std::set<std::string> added_;  // links add_link has visited
   std::unordered_map<std::string, int> chain_of_;
   RobotModel robot_;
 };
@@ -367,6 +379,17 @@ RobotModel parse_robot_urdf(std::string_view urdf_text, std::string_view source_
     if (reason.empty()) reason = "urdfdom gave no reason (its log level may be off)";
     throw ParseError(source, 0, "not a valid URDF: " + reason);
   }
+  // A link listed among its own children (a loop urdfdom lets through, refused by the Builder)
+  // holds itself through a shared_ptr: empty every child list when done, so the model is freed.
+  struct BreakCycles {
+    urdf::ModelInterface& m;
+    ~BreakCycles() {
+      for (auto& [name, link] : m.links_) {
+        link->child_links.clear();
+        link->child_joints.clear();
+      }
+    }
+  } break_cycles{*model};
   return Builder(*model, source, options).build();
 }
 

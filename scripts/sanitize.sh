@@ -1,0 +1,87 @@
+#!/usr/bin/env bash
+# Builds the test suite under a sanitizer and runs it (docs/fuzzing.md, "Sanitizers").
+#   scripts/sanitize.sh [address|thread] [LABEL...]
+# address (default): AddressSanitizer + UndefinedBehaviorSanitizer (and LeakSanitizer) in
+#   build-asan/, every test of the given ctest labels (default: kernels engine pipeline cli).
+# thread: ThreadSanitizer in build-tsan/, the tests of the engine's and kernels' parallel code
+#   on oneTBB: the CPU and Embree projectors, ray casting, mesh sampling, normal estimation and
+#   the BiSH image search.
+# Any report fails the test that produced it (halt_on_error), so the script's exit status is the
+# suite's. Known reports from libraries partgrasp does not build are suppressed in
+# scripts/sanitizers/*.supp, each with its reason.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+mode="${1:-address}"
+shift || true
+labels=("$@")
+supp="$PWD/scripts/sanitizers"
+
+launcher=()
+if command -v ccache >/dev/null 2>&1; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
+
+case "$mode" in
+  address)
+    build=build-asan
+    sanitize=address,undefined
+    [ ${#labels[@]} -eq 0 ] && labels=(kernels engine pipeline cli)
+    ;;
+  thread)
+    build=build-tsan
+    sanitize=thread
+    [ ${#labels[@]} -eq 0 ] && labels=(tsan)
+    ;;
+  *)
+    echo "usage: $0 [address|thread] [LABEL...]" >&2
+    exit 2
+    ;;
+esac
+
+# -O1 without NDEBUG: assertions on, and a third of -O3's compile time under the sanitizers (it
+# finds the same errors); the sanitizer flags add -g1 -fno-omit-frame-pointer
+# (cmake/partgrasp_options.cmake). No benchmarks, and no Python module (it would need the
+# sanitizer runtime preloaded into Python).
+cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE=-O1 \
+  -DCMAKE_C_FLAGS_RELEASE=-O1 "${launcher[@]}" \
+  -DPARTGRASP_SANITIZE="$sanitize" -DPARTGRASP_BUILD_BENCH=OFF -DPARTGRASP_BUILD_PYTHON=OFF >/dev/null
+
+# Build only what the chosen labels run: the test programs of each layer label, and the CLI for
+# the cli label.
+targets=()
+for label in "${labels[@]}"; do
+  case "$label" in
+    kernels | engine | pipeline)
+      for src in tests/"$label"/*_test.cpp; do targets+=("${label}_$(basename "$src" .cpp)"); done
+      ;;
+    cli) targets+=(partgrasp) ;;
+    tsan) targets+=(engine_projector_cpu_test engine_projector_embree_test engine_ray_scene_test
+      engine_mesh_to_surfels_test engine_normals_test engine_projector_agreement_test
+      kernels_image_search_test) ;;
+    *)
+      echo "$0: unknown label '$label' (kernels, engine, pipeline, cli; tsan in thread mode)" >&2
+      exit 2
+      ;;
+  esac
+done
+cmake --build "$build" --parallel "$(nproc)" --target "${targets[@]}"
+
+# Leak checking is ASan's default; the programs that run Mesa's EGL turn it off themselves
+# (tests/support/mesa_leak_check_off.cpp).
+export ASAN_OPTIONS="halt_on_error=1:strict_string_checks=1"
+export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1:suppressions=$supp/ubsan.supp"
+export LSAN_OPTIONS="suppressions=$supp/lsan.supp:print_suppressions=0"
+export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$supp/tsan.supp"
+
+if [ "$mode" = thread ]; then
+  # The parallel code's test programs, one after the other, each on every core.
+  failed=0
+  for t in "${targets[@]}"; do
+    echo "== $t"
+    "$build/tests/$t" --gtest_brief=1 || failed=1
+  done
+  exit "$failed"
+fi
+label_regex="^($(
+  IFS='|'
+  echo "${labels[*]}"
+))\$"
+ctest --test-dir "$build" --output-on-failure --parallel "$(nproc)" --timeout 1800 -L "$label_regex"
