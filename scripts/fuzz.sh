@@ -25,6 +25,8 @@ if [ ${#targets[@]} -eq 0 ]; then
   targets=(mesh_off mesh_obj mesh_ply cloud_pcd cloud_ply gzip lzf psb_labels depth_png
     trajectory_json trajectory_csv scene_json pose_text part_dataset urdf)
 fi
+# Leaks inside libraries partgrasp does not build, each with its reason in the file.
+export LSAN_OPTIONS="suppressions=$PWD/scripts/sanitizers/lsan.supp:print_suppressions=0"
 seeds="$build/seeds"
 rm -rf "$seeds"
 "$build/tests/fuzz/fuzz_make_seeds" "$seeds"
