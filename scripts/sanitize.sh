@@ -62,14 +62,15 @@ for label in "${labels[@]}"; do
       ;;
   esac
 done
-cmake --build "$build" --parallel "$(nproc)" --target "${targets[@]}"
-
+# Set before the build too: it runs each test program to list its tests.
 # Leak checking is ASan's default; the programs that run Mesa's EGL turn it off themselves
 # (tests/support/mesa_leak_check_off.cpp).
 export ASAN_OPTIONS="halt_on_error=1:strict_string_checks=1"
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1:suppressions=$supp/ubsan.supp"
 export LSAN_OPTIONS="suppressions=$supp/lsan.supp:print_suppressions=0"
 export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$supp/tsan.supp"
+cmake --build "$build" --parallel "$(nproc)" --target "${targets[@]}"
+
 
 if [ "$mode" = thread ]; then
   # The parallel code's test programs, one after the other, each on every core.
