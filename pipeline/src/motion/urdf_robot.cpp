@@ -278,11 +278,11 @@ class Builder {
   // in the chain link's frame, or zero.
   void add_link(const urdf::Link& link, const Eigen::Isometry3d& X_CK,
                 const Eigen::Vector3d& slide_C = Eigen::Vector3d::Zero()) {
-    if (!added_.insert(link.name).second)
+    // Every link add_link visits gets its chain link here, so a link met twice is a loop.
+    if (!chain_of_.emplace(link.name, int(robot_.links.size()) - 1).second)
       throw InvalidInput(source_ + ": link '" + link.name +
                          "' is reached twice (the joints form a loop, not a tree)");
     RobotLink& chain_link = robot_.links.back();
-    chain_of_[link.name] = int(robot_.links.size()) - 1;
     for (const urdf::CollisionSharedPtr& c : link.collision_array) {
       if (!c || !c->geometry) continue;
       CollisionShape shape;
@@ -338,7 +338,6 @@ class Builder {
   std::string source_;
   const UrdfLoadOptions& options_;
   std::set<std::string> on_path_;
-  std::set<std::string> added_;  // links add_link has visited
   std::unordered_map<std::string, int> chain_of_;
   RobotModel robot_;
 };
