@@ -474,7 +474,8 @@ LabelRunImage make_label_run_image(std::span<const std::int16_t> labels, int wid
   LabelRunImage image;
   image.width = width;
   image.height = height;
-  image.offsets.assign(std::size_t(height) + 1, 0);
+  std::vector<LabelRun> runs;
+  std::vector<std::uint32_t> offsets(std::size_t(height) + 1, 0);
   for (int r = 0; r < height; ++r) {
     const std::int16_t* row = labels.data() + std::size_t(r) * width;
     int c = 0;
@@ -486,10 +487,12 @@ LabelRunImage make_label_run_image(std::span<const std::int16_t> labels, int wid
       const int first = c;
       const std::int16_t label = row[c];
       while (c < width && row[c] == label) ++c;
-      image.runs.push_back({std::int16_t(first), std::int16_t(c - 1), label});
+      runs.push_back({std::int16_t(first), std::int16_t(c - 1), label});
     }
-    image.offsets[r + 1] = std::uint32_t(image.runs.size());
+    offsets[r + 1] = std::uint32_t(runs.size());
   }
+  image.runs = std::move(runs);
+  image.offsets = std::move(offsets);
   return image;
 }
 

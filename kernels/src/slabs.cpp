@@ -590,10 +590,10 @@ std::vector<LineRange> topology(const LineTable& table, int target, const SlabOp
 void fill_slab_set(const LineTable& table, const std::vector<LineRange>& ranges, SlabSet& set) {
   std::size_t total = 0;
   for (const LineRange& r : ranges) total += 2 * table.runs(r.rep).size() + 1;
-  set.slabs.clear();
-  set.slabs.reserve(ranges.size());
-  set.runs.clear();
-  set.runs.reserve(total);
+  std::vector<Slab> slabs;
+  slabs.reserve(ranges.size());
+  std::vector<Run> all_runs;
+  all_runs.reserve(total);
   for (const LineRange& r : ranges) {
     const std::span<const Run> runs = table.runs(r.rep);
     const std::span<const Run> holes = table.holes(r.rep);
@@ -606,12 +606,14 @@ void fill_slab_set(const LineTable& table, const std::vector<LineRange>& ranges,
     slab.run_count = std::int16_t(runs.size());
     slab.hole_count = std::int16_t(holes.size());
     for (const Run& run : runs) slab.pixels += run.last - run.first + 1;
-    slab.run_offset = std::uint32_t(set.runs.size());
-    set.runs.insert(set.runs.end(), runs.begin(), runs.end());
-    slab.hole_offset = std::uint32_t(set.runs.size());
-    set.runs.insert(set.runs.end(), holes.begin(), holes.end());
-    set.slabs.push_back(slab);
+    slab.run_offset = std::uint32_t(all_runs.size());
+    all_runs.insert(all_runs.end(), runs.begin(), runs.end());
+    slab.hole_offset = std::uint32_t(all_runs.size());
+    all_runs.insert(all_runs.end(), holes.begin(), holes.end());
+    slabs.push_back(slab);
   }
+  set.slabs = std::move(slabs);
+  set.runs = std::move(all_runs);
 }
 
 void check_target(int target) {

@@ -32,6 +32,8 @@ inline SlabSet make_slab_set(Direction direction, int lines, int length,
   set.direction = direction;
   set.lines = lines;
   set.length = length;
+  std::vector<Slab> slabs;
+  std::vector<Run> runs;
   for (const SlabSpec& spec : specs) {
     Slab slab;
     slab.start = std::int16_t(spec.start);
@@ -43,14 +45,16 @@ inline SlabSet make_slab_set(Direction direction, int lines, int length,
     }
     slab.run_count = std::int16_t(spec.runs.size());
     for (const Run& r : spec.runs) slab.pixels += r.last - r.first + 1;
-    slab.run_offset = std::uint32_t(set.runs.size());
-    set.runs.insert(set.runs.end(), spec.runs.begin(), spec.runs.end());
+    slab.run_offset = std::uint32_t(runs.size());
+    runs.insert(runs.end(), spec.runs.begin(), spec.runs.end());
     std::vector<Run> holes(spec.runs.size() + 1);
     slab.hole_count = std::int16_t(hole_class(spec.runs, holes));
-    slab.hole_offset = std::uint32_t(set.runs.size());
-    set.runs.insert(set.runs.end(), holes.begin(), holes.begin() + slab.hole_count);
-    set.slabs.push_back(slab);
+    slab.hole_offset = std::uint32_t(runs.size());
+    runs.insert(runs.end(), holes.begin(), holes.begin() + slab.hole_count);
+    slabs.push_back(slab);
   }
+  set.slabs = std::move(slabs);
+  set.runs = std::move(runs);
   return set;
 }
 

@@ -70,11 +70,22 @@ TEST(PartDataset, LabelImagesMatchTheRenderedLabels) {
   }
 }
 
+std::string file_bytes(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
 TEST(PartDataset, FileRoundTripIsExact) {
   const PartDataset& ds = small_dataset();
   test::TempDir dir;
   save_part_dataset(ds, dir / "ds.pgds");
+  const std::string written = file_bytes(dir / "ds.pgds");
   const PartDataset back = load_part_dataset(dir / "ds.pgds");
+  // The loaded arrays view the mapping, which outlives the file's name.
+  std::filesystem::remove(dir / "ds.pgds");
+  // Saving what was loaded (arrays in the mapping) gives the same bytes.
+  save_part_dataset(back, dir / "again.pgds");
+  EXPECT_TRUE(file_bytes(dir / "again.pgds") == written);
   EXPECT_EQ(back.params.image_size, ds.params.image_size);
   EXPECT_EQ(back.params.views, ds.params.views);
   ASSERT_EQ(back.categories.size(), ds.categories.size());
@@ -103,11 +114,6 @@ TEST(PartDataset, FileRoundTripIsExact) {
   }
 }
 
-std::string file_bytes(const std::filesystem::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), {}};
-}
-
 void expect_parse_error(const std::filesystem::path& p, const std::string& fragment) {
   try {
     load_part_dataset(p);
@@ -133,7 +139,8 @@ TEST(PartDataset, BadFilesGiveTypedErrors) {
   std::string version = good;
   version[8] = 99;
   test::write_text(dir / "version.pgds", version);
-  expect_parse_error(dir / "version.pgds", "format version 99, this build reads version 2");
+  expect_parse_error(dir / "version.pgds", "format version 99, this build reads version " +
+                                               std::to_string(PartDataset::kFormatVersion));
   expect_parse_error(dir / "version.pgds", rebuild("version.pgds"));
 
   for (std::size_t cut : {std::size_t(5), std::size_t(20), good.size() / 2, good.size() - 1}) {
@@ -177,7 +184,7 @@ TEST(PartDataset, CountsAreBoundedByTheBytesLeft) {
   const std::string good = file_bytes(dir / "ds.pgds");
   std::uint32_t json_size;
   std::memcpy(&json_size, good.data() + 24, 4);
-  const std::size_t image_count_at = 24 + 4 + json_size;
+  const std::size_t image_count_at = (24 + 4 + json_size + 7) / 8 * 8;  // padded to 8
   std::uint64_t images;
   std::memcpy(&images, good.data() + image_count_at, 8);
   ASSERT_EQ(images, ds.images.size());  // the layout the test assumes
@@ -188,13 +195,21 @@ TEST(PartDataset, CountsAreBoundedByTheBytesLeft) {
   test::write_text(dir / "huge.pgds", with_checksum(huge));
   expect_parse_error(dir / "huge.pgds", "image table: 1099511627776 entries of at least");
 
-  // The first image's row slab count: after cloud, view (4 + 4) and the direction, lines, length.
-  const std::size_t slab_count_at = image_count_at + 8 + 8 + 1 + 4 + 4;
+  // The slab table's count follows the image records (108 bytes each), padded to 8.
+  const std::size_t slab_count_at = (image_count_at + 8 + images * 108 + 7) / 8 * 8;
   std::string slabs = good;
-  const std::uint32_t many = 0x7fffffff;
-  std::memcpy(slabs.data() + slab_count_at, &many, 4);
+  const std::uint64_t many = 0x7fffffff;
+  std::memcpy(slabs.data() + slab_count_at, &many, 8);
   test::write_text(dir / "slabs.pgds", with_checksum(slabs));
-  expect_parse_error(dir / "slabs.pgds", "image 0 rows: 2147483647 entries of at least 26 bytes");
+  expect_parse_error(dir / "slabs.pgds", "slab table: 2147483647 entries of at least 28 bytes");
+
+  // An image whose row slabs reach past the slab table: the slice is refused, not followed.
+  const std::size_t first_slab_at = image_count_at + 8 + 4 + 4 + 12;  // image 0 rows.slab_first
+  std::string beyond = good;
+  const std::uint64_t far = std::uint64_t{1} << 33;
+  std::memcpy(beyond.data() + first_slab_at, &far, 8);
+  test::write_text(dir / "beyond.pgds", with_checksum(beyond));
+  expect_parse_error(dir / "beyond.pgds", "image 0 rows slabs: entries 8589934592..");
 }
 
 TEST(PartDataset, RejectsUnlabelledAndBadLabels) {

@@ -1,13 +1,19 @@
-// The part dataset file (part_dataset.hpp), format version 2:
+// The part dataset file (part_dataset.hpp), format version 3:
 //   header   "PGPARTDS", u32 format version, u32 flags (0), u64 file size in bytes;
-//   body     u32 length + JSON (parameters, categories, clouds), u64 image count, then per image
-//            its slabs and label runs;
+//   metadata u32 length + JSON (parameters, categories, clouds), zero-padded to 8 bytes;
+//   images   u64 count, then per image a fixed record (kImageBytes) of where its arrays are;
+//   arrays   four flat tables, each a u64 count and its elements as they are in memory (Slab,
+//            Run, LabelRun, u32 label-row offsets), each starting 8-byte aligned;
 //   trailer  u32 CRC-32 (zlib's) of every byte before it.
-// Little-endian, fixed-width fields written one by one (no struct padding in the file). The size
-// and the checksum are checked before anything else is parsed, so a truncated or damaged file is
-// named as such instead of failing somewhere in the middle; every count is then bounded by the
-// bytes left, so no header makes the reader allocate more than the file could hold.
+// Little-endian. The arrays are not copied on load: the file is memory-mapped read-only
+// (engine/mapped_file.hpp) and every image's SlabSet and LabelRunImage view its slice of the
+// mapping, so processes that open the same file share one copy of it. The size and the checksum
+// are checked before anything else is parsed, so a truncated or damaged file is named as such
+// instead of failing somewhere in the middle; every count is bounded by the bytes left, and every
+// slice and slab is checked against its table before the search may follow it.
+#include <bit>
 #include <cstring>
+#include <fstream>
 #include <sstream>
 
 #include <zlib.h>
@@ -15,7 +21,7 @@
 
 #include "partgrasp/engine/atomic_file.hpp"
 #include "partgrasp/engine/error.hpp"
-#include "partgrasp/engine/file_bytes.hpp"
+#include "partgrasp/engine/mapped_file.hpp"
 #include "partgrasp/pipeline/recognition/part_dataset.hpp"
 #include "partgrasp/pipeline/version.hpp"
 
@@ -26,42 +32,65 @@ namespace {
 constexpr char kMagic[8] = {'P', 'G', 'P', 'A', 'R', 'T', 'D', 'S'};
 constexpr std::size_t kHeaderBytes = 8 + 4 + 4 + 8;
 constexpr std::size_t kTrailerBytes = 4;
-// The fewest bytes one element of each table can take in the file (the bound on its count).
-constexpr std::size_t kSlabBytes = 7 * 2 + 3 * 4;
-constexpr std::size_t kRunBytes = 2 * 2;
-constexpr std::size_t kLabelRunBytes = 3 * 2;
-constexpr std::size_t kSlabSetBytes = 1 + 4 * 4;
-constexpr std::size_t kImageBytes = 2 * 4 + 2 * kSlabSetBytes + 3 * 4 + 4;
+constexpr std::size_t kAlign = 8;
+// One image record: cloud, view; per direction: direction, lines, length, slab first/count, run
+// first/count; label width, height, label-run first/count, first label-row offset.
+constexpr std::size_t kSlabSetRecordBytes = 4 + 4 + 4 + 8 + 4 + 8 + 4;
+constexpr std::size_t kImageBytes = 4 + 4 + 2 * kSlabSetRecordBytes + 4 + 4 + 8 + 4 + 8;
+static_assert(std::endian::native == std::endian::little,
+              "the dataset file stores its arrays as they are in memory, little-endian");
 
-std::uint32_t crc32_of(std::string_view bytes) {
-  uLong crc = crc32(0L, Z_NULL, 0);
+std::uint32_t crc32_update(std::uint32_t crc, std::string_view bytes) {
+  uLong c = crc;
   // zlib takes uInt lengths; feed large files in pieces.
   for (std::size_t at = 0; at < bytes.size();) {
     const std::size_t n = std::min<std::size_t>(bytes.size() - at, std::size_t{1} << 30);
-    crc = crc32(crc, reinterpret_cast<const Bytef*>(bytes.data() + at), uInt(n));
+    c = crc32(c, reinterpret_cast<const Bytef*>(bytes.data() + at), uInt(n));
     at += n;
   }
-  return std::uint32_t(crc);
+  return std::uint32_t(c);
+}
+
+std::uint32_t crc32_of(std::string_view bytes) {
+  return crc32_update(std::uint32_t(crc32(0L, Z_NULL, 0)), bytes);
 }
 
 std::string rebuild_hint(const std::string& file) {
   return "; rebuild it with `partgrasp dataset build --from SOURCE --out " + file + "`";
 }
 
+// Writes fields and arrays to a stream (or, without one, only counts them: the first pass that
+// sizes the file for its header) and keeps the checksum of everything written.
 class Writer {
  public:
-  explicit Writer(std::ostream& out) : out_(out) {}
+  explicit Writer(std::ostream* out) : out_(out), crc_(crc32_of({})) {}
   template <typename T>
   void put(T v) {
     static_assert(std::is_trivially_copyable_v<T>);
-    out_.write(reinterpret_cast<const char*>(&v), sizeof v);
+    bytes(&v, sizeof v);
   }
   void bytes(const void* p, std::size_t n) {
-    out_.write(static_cast<const char*>(p), std::streamsize(n));
+    if (out_ != nullptr) {
+      out_->write(static_cast<const char*>(p), std::streamsize(n));
+      crc_ = crc32_update(crc_, {static_cast<const char*>(p), n});
+    }
+    written_ += n;
   }
+  template <typename T>
+  void array(const SharedArray<T>& a) {
+    bytes(a.data(), a.size() * sizeof(T));
+  }
+  void pad() {
+    static constexpr char zeros[kAlign] = {};
+    bytes(zeros, (kAlign - written_ % kAlign) % kAlign);
+  }
+  std::uint64_t written() const { return written_; }
+  std::uint32_t crc() const { return crc_; }
 
  private:
-  std::ostream& out_;
+  std::ostream* out_;
+  std::uint64_t written_ = 0;
+  std::uint32_t crc_;
 };
 
 // Bounds-checked reads; every failure names the file and the element being read.
@@ -94,6 +123,18 @@ class Reader {
   [[noreturn]] void fail(const std::string& element, const std::string& what) const {
     throw ParseError(file_, 0, element + ": " + what);
   }
+  // Skips the zero padding up to the next 8-byte boundary.
+  void pad(const std::string& element) {
+    const std::size_t n = (kAlign - pos_ % kAlign) % kAlign;
+    for (char c : take(n, element))
+      if (c != 0) fail(element, "non-zero padding");
+  }
+  // `count` elements of T as they lie in the file (the position is 8-byte aligned).
+  template <typename T>
+  std::span<const T> elements(std::uint64_t count, const std::string& element) {
+    const std::string_view raw = take(count * sizeof(T), element);
+    return {reinterpret_cast<const T*>(raw.data()), std::size_t(count)};
+  }
   std::size_t remaining() const { return data_.size() - pos_; }
   bool at_end() const { return pos_ == data_.size(); }
   const std::string& file() const { return file_; }
@@ -108,52 +149,140 @@ class Reader {
   std::string file_;
 };
 
-void write_slab_set(Writer& w, const SlabSet& s) {
-  w.put(std::uint8_t(s.direction));
+// Where one image's arrays are in the four tables.
+struct SlabSetRecord {
+  std::uint32_t direction = 0;
+  std::int32_t lines = 0, length = 0;
+  std::uint64_t slab_first = 0;
+  std::uint32_t slab_count = 0;
+  std::uint64_t run_first = 0;
+  std::uint32_t run_count = 0;
+};
+
+struct ImageRecord {
+  std::int32_t cloud = 0, view = 0;
+  SlabSetRecord rows, cols;
+  std::int32_t label_width = 0, label_height = 0;
+  std::uint64_t label_run_first = 0;
+  std::uint32_t label_run_count = 0;
+  std::uint64_t label_offset_first = 0;  // label_height + 1 entries
+};
+
+// The offsets of every table while writing: each image's arrays follow the previous image's.
+struct TableSizes {
+  std::uint64_t slabs = 0, runs = 0, label_runs = 0, label_offsets = 0;
+};
+
+void put_slab_set_record(Writer& w, const SlabSet& s, TableSizes& at) {
+  w.put(std::uint32_t(s.direction));
   w.put(std::int32_t(s.lines));
   w.put(std::int32_t(s.length));
+  w.put(at.slabs);
   w.put(std::uint32_t(s.slabs.size()));
-  for (const Slab& k : s.slabs) {
-    for (std::int16_t v : {k.start, k.end, k.rep, k.first, k.last, k.run_count, k.hole_count})
-      w.put(v);
-    w.put(k.pixels);
-    w.put(k.run_offset);
-    w.put(k.hole_offset);
-  }
+  w.put(at.runs);
   w.put(std::uint32_t(s.runs.size()));
-  for (const Run& r : s.runs) {
-    w.put(r.first);
-    w.put(r.last);
-  }
+  at.slabs += s.slabs.size();
+  at.runs += s.runs.size();
 }
 
-SlabSet read_slab_set(Reader& r, const std::string& element) {
-  SlabSet s;
-  const auto dir = r.get<std::uint8_t>(element);
-  if (dir > 1) r.fail(element, "direction " + std::to_string(dir) + ", expected 0 or 1");
-  s.direction = Direction(dir);
+SlabSetRecord get_slab_set_record(Reader& r, const std::string& element) {
+  SlabSetRecord s;
+  s.direction = r.get<std::uint32_t>(element);
   s.lines = r.get<std::int32_t>(element);
   s.length = r.get<std::int32_t>(element);
+  s.slab_first = r.get<std::uint64_t>(element);
+  s.slab_count = r.get<std::uint32_t>(element);
+  s.run_first = r.get<std::uint64_t>(element);
+  s.run_count = r.get<std::uint32_t>(element);
+  return s;
+}
+
+// Writes the whole file to `out`, or only counts its bytes when `out` is null; returns the size.
+std::uint64_t write_file(const PartDataset& ds, const std::string& json, std::uint64_t file_size,
+                         std::ostream* out) {
+  Writer w(out);
+  w.bytes(kMagic, sizeof kMagic);
+  w.put(PartDataset::kFormatVersion);
+  w.put(std::uint32_t(0));
+  w.put(file_size);
+  w.put(std::uint32_t(json.size()));
+  w.bytes(json.data(), json.size());
+  w.pad();
+  w.put(std::uint64_t(ds.images.size()));
+  TableSizes at;
+  for (const DatasetImage& im : ds.images) {
+    w.put(im.cloud);
+    w.put(im.view);
+    put_slab_set_record(w, im.slabs.rows, at);
+    put_slab_set_record(w, im.slabs.cols, at);
+    w.put(std::int32_t(im.labels.width));
+    w.put(std::int32_t(im.labels.height));
+    w.put(at.label_runs);
+    w.put(std::uint32_t(im.labels.runs.size()));
+    w.put(at.label_offsets);
+    at.label_runs += im.labels.runs.size();
+    at.label_offsets += im.labels.offsets.size();
+  }
+  w.pad();
+  w.put(at.slabs);
+  for (const DatasetImage& im : ds.images) {
+    w.array(im.slabs.rows.slabs);
+    w.array(im.slabs.cols.slabs);
+  }
+  w.pad();
+  w.put(at.runs);
+  for (const DatasetImage& im : ds.images) {
+    w.array(im.slabs.rows.runs);
+    w.array(im.slabs.cols.runs);
+  }
+  w.pad();
+  w.put(at.label_runs);
+  for (const DatasetImage& im : ds.images) w.array(im.labels.runs);
+  w.pad();
+  w.put(at.label_offsets);
+  for (const DatasetImage& im : ds.images) w.array(im.labels.offsets);
+  w.pad();
+  const std::uint32_t crc = w.crc();
+  w.put(crc);
+  return w.written();
+}
+
+// A table: its count (bounded by the bytes left), then its elements, viewed in place.
+template <typename T>
+SharedArray<T> read_table(Reader& r, const std::string& element,
+                          const std::shared_ptr<const void>& owner) {
+  r.pad(element);
+  const auto count = r.count<std::uint64_t>(element, sizeof(T));
+  return SharedArray<T>(r.elements<T>(count, element), owner);
+}
+
+// `count` entries from `first` of `table`, or a ParseError naming `element`.
+template <typename T>
+SharedArray<T> slice(const Reader& r, const SharedArray<T>& table, std::uint64_t first,
+                     std::uint64_t count, const std::string& element,
+                     const std::shared_ptr<const void>& owner) {
+  if (first > table.size() || count > table.size() - first)
+    r.fail(element, "entries " + std::to_string(first) + ".." + std::to_string(first + count) +
+                        " outside the table of " + std::to_string(table.size()));
+  return SharedArray<T>(table.span().subspan(first, count), owner);
+}
+
+SlabSet make_slab_set(const Reader& r, const SlabSetRecord& rec, const SharedArray<Slab>& slabs,
+                      const SharedArray<Run>& runs, const std::string& element,
+                      const std::shared_ptr<const void>& owner) {
+  SlabSet s;
+  if (rec.direction > 1)
+    r.fail(element, "direction " + std::to_string(rec.direction) + ", expected 0 or 1");
+  s.direction = Direction(rec.direction);
+  s.lines = rec.lines;
+  s.length = rec.length;
   if (s.lines < 0 || s.lines > 32000 || s.length < 0 || s.length > 32000)
     r.fail(element, "image size out of range");
-  const auto count = r.count<std::uint32_t>(element, kSlabBytes);
-  if (count > std::uint32_t(kMaxSlabs))
-    r.fail(element, std::to_string(count) + " slabs, at most " + std::to_string(kMaxSlabs));
-  s.slabs.resize(count);
-  for (Slab& k : s.slabs) {
-    for (std::int16_t* v :
-         {&k.start, &k.end, &k.rep, &k.first, &k.last, &k.run_count, &k.hole_count})
-      *v = r.get<std::int16_t>(element);
-    k.pixels = r.get<std::int32_t>(element);
-    k.run_offset = r.get<std::uint32_t>(element);
-    k.hole_offset = r.get<std::uint32_t>(element);
-  }
-  const auto runs = r.count<std::uint32_t>(element, kRunBytes);
-  s.runs.resize(runs);
-  for (Run& run : s.runs) {
-    run.first = r.get<std::int16_t>(element);
-    run.last = r.get<std::int16_t>(element);
-  }
+  if (rec.slab_count > std::uint32_t(kMaxSlabs))
+    r.fail(element,
+           std::to_string(rec.slab_count) + " slabs, at most " + std::to_string(kMaxSlabs));
+  s.slabs = slice(r, slabs, rec.slab_first, rec.slab_count, element + " slabs", owner);
+  s.runs = slice(r, runs, rec.run_first, rec.run_count, element + " runs", owner);
   for (std::size_t i = 0; i < s.slabs.size(); ++i) {
     const Slab& k = s.slabs[i];
     const std::string slab = element + " slab " + std::to_string(i);
@@ -167,11 +296,9 @@ SlabSet read_slab_set(Reader& r, const std::string& element) {
   return s;
 }
 
-// The body after the header, up to (not including) the trailer.
-PartDataset parse_body(Reader& r) {
+void parse_metadata(Reader& r, PartDataset& ds) {
   const auto json_size = r.get<std::uint32_t>("metadata");
   const std::string_view json = r.take(json_size, "metadata");
-  PartDataset ds;
   try {
     const nlohmann::json meta = nlohmann::json::parse(json);
     ds.params = bish_pa_params_from_json(meta.at("params").dump(), r.file());
@@ -194,39 +321,61 @@ PartDataset parse_body(Reader& r) {
   } catch (const InvalidInput& e) {
     r.fail("params", e.what());
   }
+}
 
+// The body after the header, up to (not including) the trailer. `owner` keeps the bytes alive.
+PartDataset parse_body(Reader& r, const std::shared_ptr<const void>& owner) {
+  PartDataset ds;
+  parse_metadata(r, ds);
+  r.pad("metadata");
   const auto count = r.count<std::uint64_t>("image table", kImageBytes);
+  std::vector<ImageRecord> records(count);
+  for (std::uint64_t i = 0; i < count; ++i) {
+    const std::string element = "image " + std::to_string(i);
+    ImageRecord& rec = records[i];
+    rec.cloud = r.get<std::int32_t>(element);
+    rec.view = r.get<std::int32_t>(element);
+    rec.rows = get_slab_set_record(r, element + " rows");
+    rec.cols = get_slab_set_record(r, element + " cols");
+    rec.label_width = r.get<std::int32_t>(element);
+    rec.label_height = r.get<std::int32_t>(element);
+    rec.label_run_first = r.get<std::uint64_t>(element);
+    rec.label_run_count = r.get<std::uint32_t>(element);
+    rec.label_offset_first = r.get<std::uint64_t>(element);
+  }
+  const auto slabs = read_table<Slab>(r, "slab table", owner);
+  const auto runs = read_table<Run>(r, "run table", owner);
+  const auto label_runs = read_table<LabelRun>(r, "label run table", owner);
+  const auto label_offsets = read_table<std::uint32_t>(r, "label offset table", owner);
+  r.pad("end");
+  if (!r.at_end()) r.fail("end", "unexpected bytes after the last table");
+
   ds.images.resize(count);
   for (std::uint64_t i = 0; i < count; ++i) {
     const std::string element = "image " + std::to_string(i);
+    const ImageRecord& rec = records[i];
     DatasetImage& im = ds.images[i];
-    im.cloud = r.get<std::int32_t>(element);
-    im.view = r.get<std::int32_t>(element);
-    im.slabs.rows = read_slab_set(r, element + " rows");
-    im.slabs.cols = read_slab_set(r, element + " cols");
-    im.labels.width = r.get<std::int32_t>(element);
-    im.labels.height = r.get<std::int32_t>(element);
-    if (im.labels.width != ds.params.image_size || im.labels.height != ds.params.image_size)
+    im.cloud = rec.cloud;
+    im.view = rec.view;
+    im.slabs.rows = make_slab_set(r, rec.rows, slabs, runs, element + " rows", owner);
+    im.slabs.cols = make_slab_set(r, rec.cols, slabs, runs, element + " cols", owner);
+    if (rec.label_width != ds.params.image_size || rec.label_height != ds.params.image_size)
       r.fail(element, "label image size differs from the parameters' image size");
-    if (std::uint64_t(im.labels.height) + 1 > r.remaining() / 4)
-      r.fail(element, "the file ends early (truncated label run offsets)");
-    const auto runs = r.get<std::uint32_t>(element);
-    im.labels.offsets.resize(std::size_t(im.labels.height) + 1);
-    for (auto& o : im.labels.offsets) o = r.get<std::uint32_t>(element);
-    if (im.labels.offsets.front() != 0 || im.labels.offsets.back() != runs ||
-        !std::is_sorted(im.labels.offsets.begin(), im.labels.offsets.end()))
+    im.labels.width = rec.label_width;
+    im.labels.height = rec.label_height;
+    im.labels.runs = slice(r, label_runs, rec.label_run_first, rec.label_run_count,
+                           element + " label runs", owner);
+    im.labels.offsets =
+        slice(r, label_offsets, rec.label_offset_first, std::uint64_t(rec.label_height) + 1,
+              element + " label offsets", owner);
+    const auto& offsets = im.labels.offsets;
+    if (offsets.front() != 0 || offsets.back() != im.labels.runs.size() ||
+        !std::is_sorted(offsets.begin(), offsets.end()))
       r.fail(element, "label run offsets inconsistent");
-    if (runs > r.remaining() / kLabelRunBytes) r.fail(element, "label run count out of range");
-    im.labels.runs.resize(runs);
-    for (LabelRun& run : im.labels.runs) {
-      run.first = r.get<std::int16_t>(element);
-      run.last = r.get<std::int16_t>(element);
-      run.label = r.get<std::int16_t>(element);
+    for (const LabelRun& run : im.labels.runs)
       if (run.first < 0 || run.first > run.last || run.last >= im.labels.width || run.label < 0)
         r.fail(element, "label run out of range");
-    }
   }
-  if (!r.at_end()) r.fail("end", "unexpected bytes after the last image");
 
   // Cross-references.
   for (std::size_t c = 0; c < ds.clouds.size(); ++c) {
@@ -255,72 +404,14 @@ PartDataset parse_body(Reader& r) {
   return ds;
 }
 
-}  // namespace
-
-void save_part_dataset(const PartDataset& ds, const std::filesystem::path& path) {
-  nlohmann::json meta;
-  meta["partgrasp_version"] = std::string(version());
-  meta["params"] = nlohmann::json::parse(to_json(ds.params));
-  meta["categories"] = nlohmann::json::array();
-  for (const DatasetCategory& c : ds.categories)
-    meta["categories"].push_back({{"name", c.name},
-                                  {"labels", c.labels},
-                                  {"clouds", c.clouds},
-                                  {"prototypes", c.prototypes}});
-  meta["clouds"] = nlohmann::json::array();
-  for (const DatasetCloud& c : ds.clouds)
-    meta["clouds"].push_back({{"name", c.name},
-                              {"category", c.category},
-                              {"first_image", c.first_image},
-                              {"image_count", c.image_count}});
-  const std::string json = meta.dump();
-
-  // The body first, in memory: the header records its size and the trailer its checksum.
-  std::ostringstream body_stream;
-  Writer w(body_stream);
-  w.put(std::uint32_t(json.size()));
-  w.bytes(json.data(), json.size());
-  w.put(std::uint64_t(ds.images.size()));
-  for (const DatasetImage& im : ds.images) {
-    w.put(im.cloud);
-    w.put(im.view);
-    write_slab_set(w, im.slabs.rows);
-    write_slab_set(w, im.slabs.cols);
-    w.put(std::int32_t(im.labels.width));
-    w.put(std::int32_t(im.labels.height));
-    w.put(std::uint32_t(im.labels.runs.size()));
-    for (std::uint32_t o : im.labels.offsets) w.put(o);
-    for (const LabelRun& r : im.labels.runs) {
-      w.put(r.first);
-      w.put(r.last);
-      w.put(r.label);
-    }
-  }
-  std::ostringstream header_stream;
-  Writer h(header_stream);
-  h.bytes(kMagic, sizeof kMagic);
-  h.put(PartDataset::kFormatVersion);
-  h.put(std::uint32_t(0));
-  h.put(std::uint64_t(kHeaderBytes + body_stream.view().size() + kTrailerBytes));
-  std::string file = std::move(header_stream).str();
-  file += body_stream.view();
-  const std::uint32_t crc = crc32_of(file);
-
-  write_atomically(path, [&](std::ostream& out) {
-    out.write(file.data(), std::streamsize(file.size()));
-    Writer(out).put(crc);
-  });
-}
-
-PartDataset load_part_dataset(const std::filesystem::path& path) {
-  return parse_part_dataset(read_file_bytes(path), path.string());
-}
-
-PartDataset parse_part_dataset(std::string_view data, const std::string& file) {
+// Checks the header, the size and the checksum of `data`, then parses it; `owner` keeps `data`
+// alive (the mapping, or a copy), and the dataset's arrays share it.
+PartDataset parse_checked(std::string_view data, const std::string& file,
+                          const std::shared_ptr<const void>& owner) {
   Reader r(data, file);
   const std::string hint = rebuild_hint(file);
   const std::size_t magic_bytes = std::min(data.size(), sizeof kMagic);
-  if (std::memcmp(data.data(), kMagic, magic_bytes) != 0)
+  if (magic_bytes > 0 && std::memcmp(data.data(), kMagic, magic_bytes) != 0)
     r.fail("header", "not a partgrasp part dataset (expected the magic PGPARTDS)");
   r.take(sizeof kMagic, "header");
   const auto format = r.get<std::uint32_t>("header");
@@ -353,7 +444,45 @@ PartDataset parse_part_dataset(std::string_view data, const std::string& file) {
   // From here on the trailer is not part of the body.
   Reader body(data.substr(0, data.size() - kTrailerBytes), file);
   body.take(kHeaderBytes, "header");
-  return parse_body(body);
+  return parse_body(body, owner);
+}
+
+}  // namespace
+
+void save_part_dataset(const PartDataset& ds, const std::filesystem::path& path) {
+  nlohmann::json meta;
+  meta["partgrasp_version"] = std::string(version());
+  meta["params"] = nlohmann::json::parse(to_json(ds.params));
+  meta["categories"] = nlohmann::json::array();
+  for (const DatasetCategory& c : ds.categories)
+    meta["categories"].push_back({{"name", c.name},
+                                  {"labels", c.labels},
+                                  {"clouds", c.clouds},
+                                  {"prototypes", c.prototypes}});
+  meta["clouds"] = nlohmann::json::array();
+  for (const DatasetCloud& c : ds.clouds)
+    meta["clouds"].push_back({{"name", c.name},
+                              {"category", c.category},
+                              {"first_image", c.first_image},
+                              {"image_count", c.image_count}});
+  const std::string json = meta.dump();
+  // Two passes: one counts the bytes for the header, one streams the file (nothing is held in
+  // memory but the dataset itself).
+  const std::uint64_t size = write_file(ds, json, 0, nullptr);
+  write_atomically(path, [&](std::ostream& out) { write_file(ds, json, size, &out); });
+}
+
+PartDataset load_part_dataset(const std::filesystem::path& path) {
+  const std::shared_ptr<const MappedFile> file = MappedFile::open(path);
+  return parse_checked(file->bytes(), path.string(), file);
+}
+
+PartDataset parse_part_dataset(std::string_view data, const std::string& file) {
+  // A copy, 8-byte aligned as a mapping is, that the dataset's arrays keep alive.
+  auto copy = std::make_shared<std::vector<std::uint64_t>>((data.size() + 7) / 8);
+  if (!data.empty()) std::memcpy(copy->data(), data.data(), data.size());
+  const std::string_view bytes(reinterpret_cast<const char*>(copy->data()), data.size());
+  return parse_checked(bytes, file, copy);
 }
 
 }  // namespace partgrasp

@@ -4,9 +4,11 @@
 
 #include <cstdint>
 #include <span>
+#include <type_traits>
 #include <vector>
 
 #include "partgrasp/kernels/bish.hpp"
+#include "partgrasp/kernels/shared_array.hpp"
 
 namespace partgrasp {
 
@@ -16,13 +18,15 @@ struct LabelRun {
   std::int16_t label = 0;
   friend bool operator==(const LabelRun&, const LabelRun&) = default;
 };
+static_assert(sizeof(LabelRun) == 6 && std::has_unique_object_representations_v<LabelRun>);
 
 // A label image (a dataset view's L plane) stored as label runs per row: a few kB per view
-// instead of W·H·2 bytes, so a dataset keeps thousands of them in memory.
+// instead of W·H·2 bytes, so a dataset keeps thousands of them in memory. The arrays are shared
+// and immutable (shared_array.hpp): a dataset's point into its mapped file.
 struct LabelRunImage {
   int width = 0, height = 0;
-  std::vector<LabelRun> runs;
-  std::vector<std::uint32_t> offsets;  // height + 1 entries
+  SharedArray<LabelRun> runs;
+  SharedArray<std::uint32_t> offsets;  // height + 1 entries
 
   std::span<const LabelRun> row(int r) const {
     return {runs.data() + offsets[r], runs.data() + offsets[r + 1]};

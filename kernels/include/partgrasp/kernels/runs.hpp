@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <span>
+#include <type_traits>
 #include <vector>
 
 #include "partgrasp/kernels/mask_view.hpp"
@@ -21,6 +22,7 @@ struct Run {
   std::int16_t last = 0;
   friend bool operator==(const Run&, const Run&) = default;
 };
+static_assert(sizeof(Run) == 4 && std::has_unique_object_representations_v<Run>);
 
 enum class Direction : std::uint8_t { rows, cols };
 

@@ -5,9 +5,11 @@
 
 #include <cstdint>
 #include <span>
+#include <type_traits>
 #include <vector>
 
 #include "partgrasp/kernels/runs.hpp"
+#include "partgrasp/kernels/shared_array.hpp"
 
 namespace partgrasp {
 
@@ -36,19 +38,23 @@ struct Slab {
   std::int16_t rep = 0;              // representative line, non-empty
   std::int16_t first = 0, last = 0;  // extremes of the representative line (spec §8.2 LB₁)
   std::int16_t run_count = 0, hole_count = 0;
+  std::int16_t reserved = 0;      // zero: spells out what would be padding (the file format)
   std::int32_t pixels = 0;        // object positions on the representative line
   std::uint32_t run_offset = 0;   // into SlabSet::runs
   std::uint32_t hole_offset = 0;  // into SlabSet::runs
 
   int height() const { return end - start + 1; }
 };
+// A dataset file stores slabs as they are in memory (part_dataset.hpp), so the layout is fixed.
+static_assert(sizeof(Slab) == 28 && std::has_unique_object_representations_v<Slab>);
 
-// The slabs of one direction.
+// The slabs of one direction. The arrays are shared and immutable (shared_array.hpp): a dataset's
+// point into its mapped file.
 struct SlabSet {
   Direction direction = Direction::rows;
   int lines = 0, length = 0;  // as in the RunImage it came from
-  std::vector<Slab> slabs;    // in line order
-  std::vector<Run> runs;      // representative lines' runs and hole classes
+  SharedArray<Slab> slabs;    // in line order
+  SharedArray<Run> runs;      // representative lines' runs and hole classes
 
   int count() const { return int(slabs.size()); }
   std::span<const Run> line(int k) const {

@@ -40,7 +40,7 @@ struct DatasetCategory {
 };
 
 struct PartDataset {
-  static constexpr std::uint32_t kFormatVersion = 2;  // 2: file size and CRC-32
+  static constexpr std::uint32_t kFormatVersion = 3;  // 2: size and CRC-32; 3: flat, mapped
 
   BishPaParams params;
   std::vector<DatasetCategory> categories;  // sorted by name (Q19)
@@ -106,15 +106,21 @@ std::vector<LabelledCloud> load_training_clouds(const std::string& source,
                                                 std::string* layout = nullptr,
                                                 bool colors_compat = false);
 
-// The file: magic "PGPARTDS", format version, file size, the parameters as JSON, the tables, and
-// a CRC-32 of everything before it. Written to a temporary name and renamed. load throws
-// ParseError naming the file and the element for a wrong magic, another format version, a
-// truncated file, a checksum mismatch (corruption) or an inconsistent table; the first three say
-// to rebuild it with `partgrasp dataset build`. No count in the file makes it allocate more than
-// the file's own size could hold.
+// The file: magic "PGPARTDS", format version, file size, the parameters as JSON, the image table,
+// the flat arrays (slabs, runs, label runs, label offsets) as they are in memory, and a CRC-32 of
+// everything before it. Written to a temporary name and renamed.
+//
+// load_part_dataset() memory-maps the file read-only and parses only the small tables: every
+// image's SlabSet and LabelRunImage view the mapping (kernels/shared_array.hpp), which the dataset
+// keeps open, so processes that load the same file share its pages. It throws ParseError naming
+// the file and the element for a wrong magic, another format version, a truncated file, a
+// checksum mismatch (corruption) or an inconsistent table; the version, size and checksum errors
+// say to rebuild it with `partgrasp dataset build`. No count in the file makes it allocate more
+// than the file's own size could hold, and every slice and slab is checked against its table.
 void save_part_dataset(const PartDataset& dataset, const std::filesystem::path& path);
 PartDataset load_part_dataset(const std::filesystem::path& path);
-// The same from bytes in memory; `file` is the name errors carry.
+// The same from bytes in memory (copied once, into storage the dataset keeps); `file` is the name
+// errors carry.
 PartDataset parse_part_dataset(std::string_view bytes, const std::string& file);
 
 }  // namespace partgrasp
