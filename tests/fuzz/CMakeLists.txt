@@ -13,6 +13,7 @@ set(_sanitize -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-
 add_library(partgrasp_fuzz_readers STATIC
   ${_engine}/src/mesh_io.cpp ${_engine}/src/cloud_io.cpp ${_engine}/src/ply_format.cpp
   ${_engine}/src/io_common.cpp ${_engine}/src/file_bytes.cpp ${_engine}/src/atomic_file.cpp
+  ${_engine}/src/mapped_file.cpp
   ${_engine}/src/error.cpp ${_engine}/src/tri_mesh.cpp ${_engine}/src/surfel_cloud.cpp
   ${_engine}/src/psb.cpp ${_engine}/src/depth_png.cpp ${_engine}/src/camera.cpp
   ${_engine}/src/mesh_builder.cpp ${_engine}/src/view_set.cpp

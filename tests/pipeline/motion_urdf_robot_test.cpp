@@ -181,6 +181,29 @@ TEST(UrdfRobot, AJointLoopIsRefusedNotWalkedForever) {
   EXPECT_TRUE(contains(msg, "joint-loop.urdf: link 'tool' is its own ancestor")) << msg;
 }
 
+TEST(UrdfRobot, TextThatIsNotUtf8IsAParseErrorAtItsLine) {
+  // Found by fuzzing: a UTF-8 lead byte at the very end walks TinyXML (under urdfdom) past the
+  // end of the text. Checked before urdfdom sees it.
+  const std::filesystem::path lead =
+      test::test_data_dir() / "fuzz-regressions" / "urdf" / "utf8-lead-byte-at-end.urdf";
+  std::string msg = test::error_of<ParseError>([&] { load_robot_urdf(lead, tip_options()); });
+  EXPECT_TRUE(contains(msg,
+                       "utf8-lead-byte-at-end.urdf line 3: byte 0xd4 does not start a "
+                       "complete UTF-8 character"))
+      << msg;
+  const std::string good =
+      small_urdf("revolute", R"(<limit lower="-1" upper="2" velocity="1" effort="1"/>)",
+                 R"(<box size="0.1 0.2 0.3"/>)", "");
+  msg = test::error_of<ParseError>(
+      [&] { parse_robot_urdf(good + std::string(1, '\0'), "nul.urdf", tip_options()); });
+  EXPECT_TRUE(contains(msg, "nul.urdf line")) << msg;
+  EXPECT_TRUE(contains(msg, "a NUL byte")) << msg;
+  // Valid multi-byte text (a name in UTF-8) still loads.
+  std::string accented = good;
+  accented.insert(accented.find("<robot") + 6, " note=\"caf\xc3\xa9\"");
+  EXPECT_NO_THROW(parse_robot_urdf(accented, "ok.urdf", tip_options()));
+}
+
 TEST(UrdfRobot, JointsOffTheChainAreFrozen) {
   // A prismatic finger on l1, off the chain to "tip": frozen at 0 clamped into [0.01, 0.05], or
   // at the value given.

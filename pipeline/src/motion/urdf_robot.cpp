@@ -342,11 +342,43 @@ class Builder {
   RobotModel robot_;
 };
 
+// TinyXML (under urdfdom) steps over a whole UTF-8 sequence from its lead byte, so a lead byte
+// at the end of the text, or one without its continuation bytes, walks it past the terminating
+// NUL and off the buffer (found by fuzzing: tests/data/fuzz-regressions/urdf/). Text that is
+// valid UTF-8 without NULs cannot do that, so that is checked first, and anything else is a
+// ParseError at its line.
+void check_utf8(std::string_view text, const std::string& source) {
+  std::int64_t line = 1;
+  for (std::size_t i = 0; i < text.size();) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    if (c == '\n') ++line;
+    if (c == 0) throw ParseError(source, line, "a NUL byte; a URDF file is UTF-8 text");
+    const std::size_t length = c < 0x80           ? 1
+                               : (c >> 5) == 0x6  ? 2
+                               : (c >> 4) == 0xe  ? 3
+                               : (c >> 3) == 0x1e ? 4
+                                                  : 0;
+    bool valid = length != 0 && i + length <= text.size();
+    for (std::size_t k = 1; valid && k < length; ++k)
+      valid = (static_cast<unsigned char>(text[i + k]) & 0xc0) == 0x80;
+    if (!valid) {
+      char byte[8];
+      std::snprintf(byte, sizeof byte, "0x%02x", unsigned(c));
+      throw ParseError(source, line,
+                       std::string("byte ") + byte +
+                           " does not start a complete UTF-8 character; "
+                           "a URDF file is UTF-8 text");
+    }
+    i += length;
+  }
+}
+
 }  // namespace
 
 RobotModel parse_robot_urdf(std::string_view urdf_text, std::string_view source_name,
                             const UrdfLoadOptions& options) {
   const std::string source(source_name);
+  check_utf8(urdf_text, source);
   urdf::ModelInterfaceSharedPtr model;
   std::vector<std::string> errors;
   {
