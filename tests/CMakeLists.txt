@@ -74,8 +74,11 @@ add_test(NAME cli.robot
 add_test(NAME cli.plan
   COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:partgrasp> -DWORK=${CMAKE_CURRENT_BINARY_DIR}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/plan.cmake)
+add_test(NAME cli.batch
+  COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:partgrasp> -DWORK=${CMAKE_CURRENT_BINARY_DIR}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/batch.cmake)
 set_tests_properties(cli.render_builtin cli.bad_input cli.recognition cli.synth cli.perception
-  cli.robot cli.plan PROPERTIES LABELS cli)
+  cli.robot cli.plan cli.batch PROPERTIES LABELS cli)
 
 # The Python module, tested with pytest by the interpreter it was built for (Debian's, which has
 # numpy and pytest), from the build tree.

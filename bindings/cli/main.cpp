@@ -13,6 +13,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "batch_command.hpp"
 #include "partgrasp/engine/atomic_file.hpp"
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/engine/image_io.hpp"
@@ -208,6 +209,8 @@ int main(int argc, char** argv) {
   robot.add_to(app);
   cli::PlanCommands plan;  // after recognition: it adds `eval grasps`
   plan.add_to(app);
+  cli::BatchCommand batch;
+  batch.add_to(app);
 
   try {
     app.parse(argc, argv);
@@ -225,6 +228,7 @@ int main(int argc, char** argv) {
     if (const int rc = perception.run(); rc >= 0) return rc;
     if (const int rc = robot.run(); rc >= 0) return rc;
     if (const int rc = plan.run(); rc >= 0) return rc;
+    if (const int rc = batch.run(); rc >= 0) return rc;
   } catch (const Unavailable& e) {
     std::cerr << "partgrasp: unavailable: " << e.what() << "\n";
     return kUnavailable;

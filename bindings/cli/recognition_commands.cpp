@@ -20,6 +20,7 @@
 #include "partgrasp/pipeline/recognition/categorizer.hpp"
 #include "partgrasp/pipeline/recognition/part_dataset.hpp"
 #include "partgrasp/pipeline/recognition/query_input.hpp"
+#include "partgrasp/pipeline/recognition/query_report.hpp"
 #include "partgrasp/pipeline/recognition/segmenter.hpp"
 #include "partgrasp/pipeline/version.hpp"
 #include "recognition_args.hpp"
@@ -53,8 +54,8 @@ std::vector<int> split_ints(const std::string& s, const std::string& option) {
   return out;
 }
 
-void write_json(const std::string& path, const nlohmann::json& j) {
-  write_atomically(path, [&](std::ostream& o) { o << j.dump(2) << "\n"; });
+void write_text(const std::string& path, const std::string& text) {
+  write_atomically(path, [&](std::ostream& o) { o << text << "\n"; });
 }
 
 }  // namespace
@@ -146,110 +147,40 @@ int run_dataset_info(Commands& c) {
   return 0;
 }
 
-nlohmann::json scores_json(const PartDataset& ds, const Categorization& cat) {
-  nlohmann::json s = nlohmann::json::object();
-  for (std::size_t i = 0; i < ds.categories.size(); ++i) s[ds.categories[i].name] = cat.scores[i];
-  return s;
-}
-
-// What categorize and segment share: the dataset, the query loaded as its clouds were, and the
-// query's views.
-struct Query {
-  PartDataset ds;
-  LoadedInput in;
-  double load_s = 0;
-  TestViews views;
-};
-
-Query load_query_views(const Commands& c) {
-  Query q;
-  const auto t_load = std::chrono::steady_clock::now();
-  q.ds = load_part_dataset(c.ds_path);
-  q.in = load_query(c.input, q.ds.params);
-  q.load_s = seconds_since(t_load);
-  q.views = make_test_views(q.in.cloud, q.ds.params, c.query.backend);
-  return q;
+QueryOptions query_options(const Commands& c) {
+  QueryOptions o;
+  o.categorize = c.query.categorize();
+  o.segment = c.query.segment();
+  o.backend = c.query.backend;
+  o.category = c.category;
+  return o;
 }
 
 int run_categorize(Commands& c) {
-  const Query q = load_query_views(c);
-  const PartDataset& ds = q.ds;
-  const LoadedInput& in = q.in;
-  const TestViews& views = q.views;
-  const double load_s = q.load_s;
-  const Categorization cat = categorize(ds, views, c.query.categorize());
-  const std::string& name = ds.categories[cat.category].name;
-  std::cout << name << "\n";
+  const PartDataset ds = load_part_dataset(c.ds_path);
+  const QueryOptions o = query_options(c);
+  const QueryRun run = categorize_query(ds, c.input, o);
+  std::cout << ds.categories[run.category].name << "\n";
   if (!c.json_out.empty())
-    write_json(c.json_out, {{"partgrasp_version", std::string(version())},
-                            {"command", "categorize"},
-                            {"input", c.input},
-                            {"dataset", c.ds_path},
-                            {"points", in.cloud.size()},
-                            {"category", name},
-                            {"scores", scores_json(ds, cat)},
-                            {"bish_s", c.query.bish_s},
-                            {"pairs_evaluated", cat.pairs_evaluated},
-                            {"pairs_considered", cat.pairs_considered},
-                            {"times_s",
-                             {{"load", load_s},
-                              {"project", views.project_s},
-                              {"slabs", views.slabs_s},
-                              {"categorize", cat.seconds}}}});
+    write_text(c.json_out, query_report_json(ds, run, c.input, c.ds_path, o));
   return 0;
 }
 
 int run_segment(Commands& c) {
-  const Query q = load_query_views(c);
-  const PartDataset& ds = q.ds;
-  const LoadedInput& in = q.in;
-  const TestViews& views = q.views;
-  const double load_s = q.load_s;
-  nlohmann::json report = {{"partgrasp_version", std::string(version())},
-                           {"command", "segment"},
-                           {"input", c.input},
-                           {"dataset", c.ds_path},
-                           {"points", in.cloud.size()}};
-  int category = -1;
-  double categorize_s = 0;
-  if (!c.category.empty()) {
-    category = ds.find_category(c.category);
-    if (category < 0) {
-      std::string known;
-      for (const auto& k : ds.categories) known += (known.empty() ? "" : ", ") + k.name;
-      throw InvalidInput("--category '" + c.category + "': the dataset has " + known);
-    }
-  } else {
-    const Categorization cat = categorize(ds, views, c.query.categorize());
-    category = cat.category;
-    categorize_s = cat.seconds;
-    report["scores"] = scores_json(ds, cat);
-  }
-  const DatasetCategory& cat = ds.categories[category];
-  const Segmentation seg = segment(ds, category, in.cloud, views, c.query.segment());
-  report["category"] = cat.name;
-  report["labels"] = cat.labels;
-  std::vector<std::string> point_labels(seg.labels.size());
-  for (std::size_t j = 0; j < seg.labels.size(); ++j) point_labels[j] = cat.labels[seg.labels[j]];
-  report["point_labels"] = point_labels;
-  report["voted_points"] = seg.voted_points;
-  report["options"] = {{"bish_s", c.query.bish_s},
-                       {"refine", c.query.refine},
-                       {"weights", c.query.weights},
-                       {"transfer", c.query.transfer}};
-  report["times_s"] = {{"load", load_s},         {"project", views.project_s},
-                       {"slabs", views.slabs_s}, {"categorize", categorize_s},
-                       {"match", seg.match_s},   {"transfer", seg.transfer_s},
-                       {"refine", seg.refine_s}};
-
+  const PartDataset ds = load_part_dataset(c.ds_path);
+  const QueryOptions o = query_options(c);
+  const QueryRun run = segment_query(ds, c.input, o);
+  const DatasetCategory& cat = ds.categories[run.category];
+  const Segmentation& seg = run.segmentation;
+  const std::string report = query_report_json(ds, run, c.input, c.ds_path, o);
   if (!c.out_dir.empty()) {
-    fs::create_directories(c.out_dir);
-    SurfelCloud labelled = in.cloud;
+    make_output_folder(c.out_dir);
+    SurfelCloud labelled = run.input.cloud;
     apply_segmentation(labelled, seg, cat);
     write_cloud(labelled, fs::path(c.out_dir) / "segmented.ply");
     write_cloud(labelled, fs::path(c.out_dir) / "segmented.pcd");
     // Previews: every view coloured by the labels of its visible points.
-    ImageBatch batch = views.images;
+    ImageBatch batch = run.views.images;
     batch.label.assign(batch.index.size(), ImageBatch::kNoLabel);
     for (std::size_t p = 0; p < batch.index.size(); ++p)
       if (batch.index[p] >= 0) batch.label[p] = std::int16_t(seg.labels[batch.index[p]]);
@@ -257,11 +188,11 @@ int run_segment(Commands& c) {
     for (int v = 0; v < batch.views; ++v)
       images.push_back(color_view(batch, v, ViewColoring::label, labelled.label_set));
     write_png(fs::path(c.out_dir) / "segmented_views.png", contact_sheet(images, 8));
-    write_json((fs::path(c.out_dir) / "segment.json").string(), report);
+    write_text((fs::path(c.out_dir) / "segment.json").string(), report);
     std::cout << "wrote segmented.ply, segmented.pcd, segmented_views.png and segment.json to "
               << c.out_dir << "\n";
   }
-  if (!c.json_out.empty()) write_json(c.json_out, report);
+  if (!c.json_out.empty()) write_text(c.json_out, report);
   std::cout << cat.name << ":";
   std::vector<std::int64_t> counts(cat.labels.size(), 0);
   for (int l : seg.labels) ++counts[l];
