@@ -14,6 +14,8 @@ packages=(
   # bindings and tests
   nlohmann-json3-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
   pybind11-dev python3-dev python3-numpy python3-pytest
+  # batch runs on many machines (bindings/python/examples/dask_batch.py)
+  python3-distributed
 )
 
 if [ "$(id -u)" -eq 0 ]; then

@@ -23,7 +23,8 @@ find_package(pybind11 2.10 CONFIG REQUIRED)
 pybind11_add_module(partgrasp_python NO_EXTRAS
   partgrasp_module.cpp
   cloud_bindings.cpp
-  recognition_bindings.cpp)
+  recognition_bindings.cpp
+  batch_bindings.cpp)
 set_target_properties(partgrasp_python PROPERTIES OUTPUT_NAME partgrasp
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(partgrasp_python PRIVATE partgrasp::pipeline partgrasp::engine partgrasp_flags)

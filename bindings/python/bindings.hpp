@@ -16,6 +16,9 @@ void bind_cloud(pybind11::module_& m);
 // (recognition_bindings.cpp).
 void bind_recognition(pybind11::module_& m);
 
+// batch(), expand_inputs() (batch_bindings.cpp).
+void bind_batch(pybind11::module_& m);
+
 // Raises ValueError (the Python one) with `message`; for argument checks done in the bindings.
 [[noreturn]] void raise_value_error(const std::string& message);
 

@@ -97,6 +97,7 @@ PYBIND11_MODULE(partgrasp, m) {
   pp::bind_errors(m);
   pp::bind_cloud(m);
   pp::bind_recognition(m);
+  pp::bind_batch(m);
 
   m.def(
       "version", [] { return std::string(partgrasp::version()); }, "The partgrasp version string.");
