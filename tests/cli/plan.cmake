@@ -2,6 +2,7 @@
 # demo, a tiny eval grasps, and the clear failures: unknown category or part (exit 3), a scene
 # with no object of the category and an unreachable object (exit 1 with the cause), never a crash.
 # Run by CTest as: cmake -DEXE=... -DWORK=... -P plan.cmake
+cmake_policy(VERSION 3.25)  # quoted arguments are strings, never variable names
 set(W ${WORK}/cli_plan)
 file(REMOVE_RECURSE ${W})
 file(MAKE_DIRECTORY ${W})
@@ -113,3 +114,31 @@ endif()
 file(READ ${W}/demo/plan.json j)
 string(JSON success GET "${j}" success)
 message(STATUS "demo: success=${success}")
+
+# batch plan: the same result as `plan` for the same scene (all but the stage times), a missing
+# scene recorded as failed, and the task checked before anything runs.
+run("batch plan" 3 batch plan --task cup:handle --dataset ${W}/ds.pgds --inputs ${W}/scene.json
+    ${W}/missing.json --out ${W}/batch)
+file(STRINGS ${W}/batch/summary.jsonl lines)
+list(GET lines 0 first)
+list(GET lines 1 second)
+string(JSON result GET "${first}" result)
+string(JSON batch_success GET "${first}" success)
+string(JSON second_status GET "${second}" status)
+string(JSON second_type GET "${second}" error type)
+if(NOT second_status STREQUAL "failed" OR NOT second_type STREQUAL "ParseError")
+  message(FATAL_ERROR "batch plan: the missing scene: ${second}")
+endif()
+file(READ ${W}/batch/${result} batched)
+file(READ ${W}/plan/plan.json single)
+string(JSON single_success GET "${single}" success)
+string(JSON batched REMOVE "${batched}" times_s)
+string(JSON single REMOVE "${single}" times_s)
+if(NOT batched STREQUAL single OR NOT batch_success STREQUAL single_success)
+  message(FATAL_ERROR "batch plan differs from plan:\n${batched}\n---\n${single}")
+endif()
+run("batch plan, unknown part" 3 batch plan --task cup:spout --dataset ${W}/ds.pgds --inputs
+    ${W}/scene.json --out ${W}/batch_bad)
+if(NOT err MATCHES "has no part 'spout' \\(its parts: body, handle\\)")
+  message(FATAL_ERROR "batch plan, unknown part: ${err}")
+endif()

@@ -74,20 +74,6 @@ std::string summary_name(const BatchOptions& o) {
   return "summary-" + std::to_string(o.shard) + "-of-" + std::to_string(o.shards) + ".jsonl";
 }
 
-void check_plan_task(const PartDataset& ds, const GraspTask& task) {
-  const int c = ds.find_category(task.category);
-  std::vector<std::string> names;
-  for (const auto& k : ds.categories) names.push_back(k.name);
-  if (c < 0)
-    throw InvalidInput("task " + task.category + ":" + task.part +
-                       ": the dataset has no category '" + task.category + "' (it has " +
-                       join_names(names) + ")");
-  const auto& labels = ds.categories[c].labels;
-  if (std::find(labels.begin(), labels.end(), task.part) == labels.end())
-    throw InvalidInput("task " + task.category + ":" + task.part + ": category '" + task.category +
-                       "' has no part '" + task.part + "' (it has " + join_names(labels) + ")");
-}
-
 // What the summary needs from a result: read back from a result file on resume.
 void take_result_fields(const nlohmann::json& j, BatchTask task, BatchItem& item) {
   if (task == BatchTask::plan) {
@@ -228,7 +214,7 @@ BatchSummary run_batch(const BatchOptions& o) {
     ds = build_part_dataset(synth_clouds(synth_categories(), 0, 10, params), params);
   }
   summary.dataset_open_s = seconds_since(t_open);
-  if (o.task == BatchTask::plan) check_plan_task(*ds, o.plan_task);
+  if (o.task == BatchTask::plan) Pipeline(*ds, o.pipeline).check(o.plan_task);
 
   const std::vector<std::string> inputs = shard_inputs(o.inputs, o.shard, o.shards);
   make_output_folder(o.out / "results");

@@ -191,6 +191,9 @@ class Pipeline {
                      std::vector<TruthObject> truth = {},
                      std::optional<Table> table = std::nullopt) const;
 
+  // Throws the task errors run() would throw first (InvalidInput), without running anything.
+  void check(const GraspTask& task) const { check_task(task); }
+
   const PipelineOptions& options() const { return options_; }
 
  private:
