@@ -160,3 +160,15 @@ run("missing dataset" 3 batch categorize --dataset ${W}/none.pgds --inputs built
 if(NOT err MATCHES "none.pgds: cannot open")
   message(FATAL_ERROR "missing dataset: ${err}")
 endif()
+
+# On a terminal (script(1) gives it one): the progress line with the count, rate and ETA.
+find_program(SCRIPT script)
+if(SCRIPT)
+  execute_process(COMMAND ${SCRIPT} -qec "${EXE} batch categorize --dataset ${W}/ds.pgds --inputs builtin:mug builtin:box --out ${W}/tty" /dev/null
+                  RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0 OR NOT out MATCHES "2 / 2 inputs, 0 failed, [0-9.]+ per s, ETA [0-9]+ s")
+    message(FATAL_ERROR "no progress line on a terminal (exit ${rc}):\n${out}\n${err}")
+  endif()
+else()
+  message(STATUS "script(1) not found: the terminal progress line is not checked")
+endif()
