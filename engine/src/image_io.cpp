@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <limits>
 
 #include <opencv2/core.hpp>
@@ -99,13 +100,18 @@ void write_png(const std::filesystem::path& path, const RgbImage& image) {
 }
 
 RgbImage read_png(const std::filesystem::path& path) {
+  // OpenCV says only "empty" for both a missing file and one it cannot decode: tell them apart.
+  if (!std::ifstream(path, std::ios::binary))
+    throw ParseError(path.string(), 0, "cannot open: no such file, or not readable");
   cv::Mat bgr;
   try {
     bgr = cv::imread(path.string(), cv::IMREAD_COLOR);
   } catch (const cv::Exception& e) {
     throw ParseError(path.string(), 0, std::string("cannot read as an image: ") + e.what());
   }
-  if (bgr.empty()) throw ParseError(path.string(), 0, "cannot read as an image");
+  if (bgr.empty())
+    throw ParseError(path.string(), 0,
+                     "cannot read as an image, expected a PNG (or another format OpenCV decodes)");
   RgbImage img(bgr.cols, bgr.rows);
   cv::Mat rgb(bgr.rows, bgr.cols, CV_8UC3, img.rgb.data());
   cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);

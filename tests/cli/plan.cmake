@@ -62,6 +62,9 @@ if(NOT err MATCHES "has no part 'spout' \\(its parts: body, handle\\)")
   message(FATAL_ERROR "unknown part: ${err}")
 endif()
 run("malformed task" 3 plan --scene ${W}/scene.json --task cup --dataset ${W}/ds.pgds --out ${W}/bad)
+if(NOT err MATCHES "bad input: --task 'cup': expected CATEGORY:PART, e.g. cup:handle")
+  message(FATAL_ERROR "malformed task: ${err}")
+endif()
 # No hammer in the scene: exit 1 and the cause.
 run("no such object" 1 plan --scene ${W}/scene.json --task hammer:handle --dataset ${W}/ds.pgds
     --out ${W}/none)
@@ -141,4 +144,9 @@ run("batch plan, unknown part" 3 batch plan --task cup:spout --dataset ${W}/ds.p
     ${W}/scene.json --out ${W}/batch_bad)
 if(NOT err MATCHES "has no part 'spout' \\(its parts: body, handle\\)")
   message(FATAL_ERROR "batch plan, unknown part: ${err}")
+endif()
+run("batch plan, malformed task" 3 batch plan --task cup --dataset ${W}/ds.pgds --inputs
+    ${W}/scene.json --out ${W}/batch_bad)
+if(NOT err MATCHES "bad input: --task 'cup': expected CATEGORY:PART, e.g. cup:handle")
+  message(FATAL_ERROR "batch plan, malformed task: ${err}")
 endif()

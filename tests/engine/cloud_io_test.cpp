@@ -21,6 +21,7 @@
 namespace partgrasp {
 namespace {
 
+using test::exactly;
 using test::re;
 using test::TempDir;
 using test::write_bytes;
@@ -497,6 +498,68 @@ TEST_F(CloudIoErrors, LabelOutOfRange) {
                re(p) + " line 14: point 1: label 2 out of range, the file names 2 labels");
   const auto q = pcd("lab2.pcd", "0 0 0 0 0 1 0.01 -2\n", 1);
   EXPECT_ERROR(ParseError, read_cloud(q), re(q) + " line 11: point 0: label -2, expected");
+}
+
+// SIZE, TYPE and COUNT need one value per field; the position fields need COUNT 1; the header
+// must end in DATA. Each message names the file, the header line (or the field) and the rule.
+TEST_F(CloudIoErrors, PcdHeaderCountsMustMatchTheFields) {
+  const auto write = [&](const std::string& file, const std::string& size, const std::string& type,
+                         const std::string& count,
+                         const std::string& data = "DATA ascii\n0 0 0\n") {
+    write_text(dir_ / file, "VERSION 0.7\nFIELDS x y z\n" + size + "\n" + type + "\n" + count +
+                                "\nWIDTH 1\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 1\n" + data);
+    return (dir_ / file).string();
+  };
+  CloudReadOptions o;
+  o.allow_missing_normals = true;
+  EXPECT_EQ(read_cloud(write("good.pcd", "SIZE 4 4 4", "TYPE F F F", "COUNT 1 1 1"), o).size(), 1u);
+  auto p = write("size.pcd", "SIZE 4 4", "TYPE F F F", "COUNT 1 1 1");
+  EXPECT_ERROR(ParseError, read_cloud(p, o),
+               exactly(p + " line 3: SIZE has 2 values for 3 fields"));
+  p = write("type.pcd", "SIZE 4 4 4", "TYPE F F F F", "COUNT 1 1 1");
+  EXPECT_ERROR(ParseError, read_cloud(p, o),
+               exactly(p + " line 4: TYPE has 4 values for 3 fields"));
+  p = write("count.pcd", "SIZE 4 4 4", "TYPE F F F", "COUNT 1 1");
+  EXPECT_ERROR(ParseError, read_cloud(p, o),
+               exactly(p + " line 5: COUNT has 2 values for 3 fields"));
+  p = write("xcount.pcd", "SIZE 4 4 4", "TYPE F F F", "COUNT 3 1 1", "DATA ascii\n0 0 0 0 0\n");
+  EXPECT_ERROR(ParseError, read_cloud(p, o), exactly(p + ": field x has COUNT 3, expected 1"));
+  p = write("nodata.pcd", "SIZE 4 4 4", "TYPE F F F", "COUNT 1 1 1", "");
+  EXPECT_ERROR(ParseError, read_cloud(p, o),
+               exactly(p + " line 9: the PCD header has no DATA line"));
+}
+
+// "partgrasp label" comments in a PCD header: malformed, or not numbered 0, 1, 2, ...
+TEST_F(CloudIoErrors, PcdLabelCommentsMustBeWellFormedAndInOrder) {
+  const std::string point = "0 0 0 0 0 1 0.01 0\n";
+  auto p = pcd("first.pcd", point, 1, "# partgrasp label 1 255 0 0 body\n");
+  EXPECT_ERROR(ParseError, read_cloud(p),
+               exactly(p + " line 1: label comment for index 1, expected index 0 (labels must be "
+                           "listed in order)"));
+  p = pcd("second.pcd", point, 1,
+          "# partgrasp label 0 255 0 0 body\n# partgrasp label 2 0 255 0 handle\n");
+  EXPECT_ERROR(ParseError, read_cloud(p),
+               exactly(p + " line 2: label comment for index 2, expected index 1 (labels must be "
+                           "listed in order)"));
+  p = pcd("colour.pcd", point, 1, "VERSION 0.7\n# partgrasp label 0 300 0 0 body\n");
+  EXPECT_ERROR(ParseError, read_cloud(p),
+               exactly(p + " line 2: malformed label comment ' partgrasp label 0 300 0 0 body', "
+                           "expected 'partgrasp label <index> <r> <g> <b> <name>'"));
+}
+
+// PLY header errors through the cloud reader, from memory: the file as given and the line.
+TEST_F(CloudIoErrors, PlyHeaderErrorsNameTheLine) {
+  EXPECT_ERROR(ParseError, parse_cloud("plx\nformat ascii 1.0\nend_header\n", ".ply", "in/c.ply"),
+               exactly("in/c.ply line 1: expected 'ply' as the first line (not a PLY file)"));
+  EXPECT_ERROR(ParseError,
+               parse_cloud("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n"
+                           "property quad y\nend_header\n",
+                           ".ply", "in/c.ply"),
+               exactly("in/c.ply line 5: unknown property type 'quad'"));
+  EXPECT_ERROR(ParseError,
+               parse_cloud("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n", ".ply",
+                           "in/c.ply"),
+               exactly("in/c.ply line 4: the header has no end_header line"));
 }
 
 TEST_F(CloudIoErrors, CorruptLzfAndGzip) {

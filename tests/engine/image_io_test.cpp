@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include "io_test_helpers.hpp"
 #include "partgrasp/engine/atomic_file.hpp"
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/engine/image_io.hpp"
@@ -66,6 +67,19 @@ TEST(ImageIo, PngRoundTripIsExact) {
   EXPECT_THROW(read_png(dir / "missing.png"), ParseError);
   test::write_text(dir / "junk.png", "not a png");
   EXPECT_THROW(read_png(dir / "junk.png"), ParseError);
+}
+
+// A file that is not an image, or no file at all: the message names the file and says it could
+// not be read as an image.
+TEST(ImageIo, ReadPngOfANonImageNamesTheFile) {
+  test::TempDir dir;
+  const std::string junk = (dir / "junk.png").string();
+  test::write_text(junk, "not a png");
+  EXPECT_ERROR(ParseError, read_png(junk),
+               test::re(junk + ": cannot read as an image, expected a PNG"));
+  const std::string missing = (dir / "missing.png").string();
+  EXPECT_ERROR(ParseError, read_png(missing),
+               test::re(missing + ": cannot open: no such file, or not readable"));
 }
 
 TEST(AtomicFile, OutputFolderIsMadeWithItsParentsOrRefusedByName) {

@@ -75,4 +75,12 @@ inline std::string re(const std::string& s) {
   return std::regex_replace(s, special, R"(\$&)");
 }
 
+// A pattern that matches exactly `message`, the whole of it.
+inline std::string exactly(const std::string& message) {
+  std::string pattern = "^";  // built with += (GCC 12 warns on "^" + std::string&&)
+  pattern += re(message);
+  pattern += '$';
+  return pattern;
+}
+
 }  // namespace partgrasp::test

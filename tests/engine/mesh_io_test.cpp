@@ -19,6 +19,7 @@
 namespace partgrasp {
 namespace {
 
+using test::exactly;
 using test::re;
 using test::TempDir;
 using test::write_bytes;
@@ -351,6 +352,63 @@ TEST_F(MeshIoErrors, LabelOutOfRange) {
                        "0 0 0\n1 0 0\n0 1 0\n3 0 1 2 2\n");
   EXPECT_ERROR(ParseError, read_mesh(p),
                re(p) + " line 16: face 0: label 2 out of range, the file names 2 labels");
+}
+
+// PLY header errors, read from memory: each names the file as given, the header line and what
+// was expected there.
+TEST_F(MeshIoErrors, PlyHeaderErrorsNameTheLine) {
+  struct Case {
+    const char* text;
+    const char* message;  // after "in/h.ply"
+  };
+  const Case cases[] = {
+      {"plx\nformat ascii 1.0\nelement vertex 0\nend_header\n",
+       " line 1: expected 'ply' as the first line (not a PLY file)"},
+      {"ply\nformat ascii 1.0\nelement vertex 1\nproperty quad x\nend_header\n0\n",
+       " line 4: unknown property type 'quad'"},
+      {"ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nelement face 0\n"
+       "property list uchar quad vertex_indices\nend_header\n",
+       " line 6: unknown property type 'quad'"},
+      {"ply\nformat ascii 2.0\nelement vertex 0\nend_header\n",
+       " line 2: expected 'format <ascii|binary_little_endian|binary_big_endian> 1.0'"},
+      {"ply\ncomment made by hand\nformat text 1.0\nelement vertex 0\nend_header\n",
+       " line 3: unknown PLY format 'text', expected ascii, binary_little_endian or "
+       "binary_big_endian"},
+      {"ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\n",
+       " line 4: the header has no end_header line"},
+      {"ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nelement face 0\n"
+       "element vertex 0\nend_header\n",
+       " line 6: element vertex is declared twice"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.text);
+    EXPECT_ERROR(ParseError, parse_mesh(c.text, ".ply", "in/h.ply"),
+                 exactly(std::string("in/h.ply") + c.message));
+  }
+}
+
+// A malformed or out-of-order "partgrasp label" comment in a PLY header. The PLY reader gives no
+// line (ParseError line 0): the comment is named by its text or index instead. The optional
+// " line N" lets the reader name the line later without breaking the test.
+TEST_F(MeshIoErrors, PlyLabelCommentsMustBeWellFormedAndInOrder) {
+  const std::string tail =
+      "element vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+      "element face 1\nproperty list uchar int vertex_indices\nend_header\n"
+      "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+  const std::string head = "ply\nformat ascii 1.0\ncomment partgrasp label 0 255 0 0 body\n";
+  ASSERT_EQ(parse_mesh(head + tail, ".ply", "in/l.ply").label_set.size(), 1);
+  EXPECT_ERROR(
+      ParseError,
+      parse_mesh(head + "comment partgrasp label 2 0 255 0 handle\n" + tail, ".ply", "in/l.ply"),
+      re("in/l.ply") + "( line 4)?: " +
+          re("label comment for index 2, expected index 1 (labels must be listed in order)") + "$");
+  EXPECT_ERROR(ParseError,
+               parse_mesh("ply\nformat ascii 1.0\ncomment partgrasp label 0 300 0 0 body\n" + tail,
+                          ".ply", "in/l.ply"),
+               re("in/l.ply") + "( line 3)?: " +
+                   re("malformed label comment 'partgrasp label 0 300 0 0 body', expected "
+                      "'partgrasp label <index> <r> <g> <b> <name>'") +
+                   "$");
 }
 
 TEST_F(MeshIoErrors, MissingCorruptAndUnknown) {

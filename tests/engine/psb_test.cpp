@@ -16,6 +16,7 @@ namespace partgrasp {
 namespace {
 
 namespace fs = std::filesystem;
+using test::exactly;
 using test::re;
 using test::TempDir;
 using test::write_bytes;
@@ -136,6 +137,28 @@ TEST_F(MiniPsb, LabelOutOfRangeAndBadTokens) {
   write_text(dir_ / "Cup" / "2.seg", "1\n0\nx\n");
   EXPECT_ERROR(ParseError, load_psb_model(index, dir_.path(), "Cup", 2),
                " line 3: 'x' is not an integer label");
+}
+
+// Per-vertex labels may be -1 (unlabelled) but no more than the category's labels; each message
+// names the .vseg file as found (.gz or plain), the line and the range expected.
+TEST_F(MiniPsb, VertexLabelOutOfRangeNamesTheFileAndLine) {
+  const PsbIndex index = read_psb_index(dir_.path());
+  const std::string gz = (dir_ / "Cup" / "1.vseg.gz").string();
+  write_bytes(gz, zlib_gzip("0\n0\n0\n0\n2\n"));
+  EXPECT_ERROR(ParseError, load_psb_model(index, dir_.path(), "Cup", 1),
+               exactly(gz + " line 5: label 2 out of range [-1, 2): category Cup has 2 labels"));
+  write_bytes(gz, zlib_gzip("0\n0\n0\n0\n-2\n"));
+  EXPECT_ERROR(ParseError, load_psb_model(index, dir_.path(), "Cup", 1),
+               exactly(gz + " line 5: label -2 out of range [-1, 2): category Cup has 2 labels"));
+  write_bytes(gz, zlib_gzip("0\n0\n0\n0\nx\n"));
+  EXPECT_ERROR(ParseError, load_psb_model(index, dir_.path(), "Cup", 1),
+               exactly(gz + " line 5: 'x' is not an integer label"));
+  // A plain .vseg is read before the .gz one: its name and line are the ones given (-1 on line 1
+  // is accepted).
+  const std::string plain = (dir_ / "Cup" / "1.vseg").string();
+  write_text(plain, "-1\n0\n3\n0\n0\n");
+  EXPECT_ERROR(ParseError, load_psb_model(index, dir_.path(), "Cup", 1),
+               exactly(plain + " line 3: label 3 out of range [-1, 2): category Cup has 2 labels"));
 }
 
 // ---- the real benchmark (skipped when absent) ------------------------------------------------

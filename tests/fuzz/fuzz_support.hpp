@@ -14,6 +14,7 @@
 #include <string>
 #include <string_view>
 
+#include "partgrasp/engine/cloud_io.hpp"
 #include "partgrasp/engine/error.hpp"
 
 namespace partgrasp::fuzz {
@@ -52,6 +53,16 @@ void expect_result_or_typed_error(Parse&& parse) {
     parse();
   } catch (const Error&) {
   }
+}
+
+// The cloud readers' harnesses: parse_cloud() with the options that reach the most code, varied
+// with the input's size (missing normals allowed, invalid points skipped).
+inline void parse_cloud_varied(const std::uint8_t* data, std::size_t size, const char* extension,
+                               const char* name) {
+  CloudReadOptions options;
+  options.allow_missing_normals = (size % 2) == 0;
+  options.skip_invalid_points = (size % 3) == 0;
+  expect_result_or_typed_error([&] { parse_cloud(as_text(data, size), extension, name, options); });
 }
 
 }  // namespace partgrasp::fuzz

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_support.hpp"
+
 #include "partgrasp/engine/error.hpp"
 
 namespace partgrasp {
@@ -80,6 +82,37 @@ TEST(BishPaParams, BadValuesAreNamed) {
   }
   EXPECT_THROW(slab_method_from_string("magic"), InvalidInput);
   EXPECT_THROW(centre_mode_from_string("middle"), InvalidInput);
+}
+
+TEST(BishPaParams, BadJsonValuesNameTheSourceAndTheValue) {
+  const BishPaParams p1 = bish_pa_params("P1");
+  const std::string good = to_json(p1);
+  const std::string centre = R"("centre":")" + std::string(to_string(p1.centre)) + R"(")";
+  const std::string size = R"("image_size":)" + std::to_string(p1.image_size);
+  auto replaced = [&](const std::string& from, const std::string& to) {
+    std::string s = good;
+    const std::size_t at = s.find(from);
+    EXPECT_NE(at, std::string::npos) << from << " not in " << good;
+    return s.replace(at, from.size(), to);
+  };
+  auto message = [](const std::string& json) {
+    return test::error_of<InvalidInput>([&] { bish_pa_params_from_json(json, "ds.pgds"); });
+  };
+  // An unknown enumerator, and a value out of range: the source, the field, what was expected.
+  std::string m = message(replaced(centre, R"("centre":"middle")"));
+  EXPECT_TRUE(m.starts_with("ds.pgds: BiSH-PA parameters: ")) << m;
+  EXPECT_NE(m.find("'middle'"), std::string::npos) << m;
+  EXPECT_NE(m.find("paper"), std::string::npos) << m;  // the accepted names
+  m = message(replaced(size, R"("image_size":8)"));
+  EXPECT_TRUE(m.starts_with("ds.pgds: BiSH-PA parameters: ")) << m;
+  EXPECT_NE(m.find("image_size"), std::string::npos) << m;
+  m = message(replaced(size, R"("image_size":"big")"));
+  EXPECT_NE(m.find("ds.pgds: BiSH-PA parameters: image_size: \"big\", expected an integer"),
+            std::string::npos)
+      << m;
+  m = message(R"({"name": "P1"})");
+  EXPECT_NE(m.find("ds.pgds: BiSH-PA parameters: missing key \"image_size\""), std::string::npos)
+      << m;
 }
 
 }  // namespace

@@ -192,29 +192,52 @@ TEST(Trajectory, BadCsvFilesNameTheLine) {
   const std::string header = "# comment\ntime,a.position,b.position,a.velocity,b.velocity\n";
   EXPECT_EQ(csv_error_line(dir, header + "0,1,2,0,0\n0.1,1,2,0,0\n"), -1);        // fine
   EXPECT_EQ(csv_error_line(dir, header + "0,1,2,0,0\r\n\n0.1,1,2,0,0\r\n"), -1);  // CRLF, blank
-  std::string message;
-  EXPECT_EQ(csv_error_line(dir, header + "0,1,2,0,0\n0.1,1,x,0,0\n", &message), 4);
-  EXPECT_NE(message.find("column 3: 'x', expected a finite number"), std::string::npos) << message;
-  EXPECT_EQ(csv_error_line(dir, header + "0,1,2,0\n"), 3);               // too few columns
-  EXPECT_EQ(csv_error_line(dir, header + "0,1,2,0,0\n0,1,2,0,0\n"), 4);  // time not increasing
-  EXPECT_EQ(csv_error_line(dir, header + "0,1,2,nan,0\n"), 3);
-  EXPECT_EQ(csv_error_line(dir, header + "0,1,2,0,0 7\n"), 3);
-  EXPECT_EQ(csv_error_line(dir, "t,a.position,a.velocity\n0,0,0\n"), 1);  // header
-  EXPECT_EQ(csv_error_line(dir, "time,a.position,b.velocity\n0,0,0\n"), 1);
-  EXPECT_EQ(csv_error_line(dir, "time,a.position,a.velocity,b.position\n"), 1);
-  EXPECT_EQ(csv_error_line(dir, "# nothing\n"), 0);
-  EXPECT_EQ(csv_error_line(dir, header), 0);  // no samples
-  EXPECT_THROW(read_trajectory_csv(dir / "missing.csv"), ParseError);
+  // Each bad file: the line (0 when the file as a whole is wrong) and what was expected; the
+  // file itself is checked by csv_error_line.
+  const struct {
+    std::string text;
+    std::int64_t line;
+    std::string expected;
+  } cases[] = {
+      {header + "0,1,2,0,0\n0.1,1,x,0,0\n", 4, "column 3: 'x', expected a finite number"},
+      {header + "0,1,2,0\n", 3, "4 columns, expected 5"},
+      {header + "0,1,2,0,0\n0,1,2,0,0\n", 4, "time 0 s, expected > the previous line's 0 s"},
+      {header + "0,1,2,nan,0\n", 3, "column 4: 'nan', expected a finite number"},
+      {header + "0,1,2,0,0 7\n", 3, "column 5: '0 7', expected a finite number"},
+      {"t,a.position,a.velocity\n0,0,0\n", 1, "header: expected \"time,<name>.position..."},
+      {"time,a.position,b.velocity\n0,0,0\n", 1,
+       "header column 2 'a.position' and column 3 'b.velocity': expected <name>.position and "
+       "<name>.velocity of the same joint"},
+      {"time,a.position,a.velocity,b.position\n", 1, "with as many velocity as position columns"},
+      {"# nothing\n", 0, "no header line, expected \"time,<name>.position,...\""},
+      {header, 0, "no samples after the header"},
+  };
+  for (const auto& c : cases) {
+    std::string message;
+    EXPECT_EQ(csv_error_line(dir, c.text, &message), c.line) << c.text;
+    EXPECT_NE(message.find(c.expected), std::string::npos) << message;
+    if (c.line > 0)
+      EXPECT_NE(message.find("x.csv line " + std::to_string(c.line) + ": "), std::string::npos)
+          << message;
+  }
+  const std::string missing =
+      test::error_of<ParseError>([&] { read_trajectory_csv(dir / "missing.csv"); });
+  EXPECT_NE(missing.find((dir / "missing.csv").string() + ": cannot open"), std::string::npos)
+      << missing;
 }
 
 TEST(Trajectory, BadJsonFilesAreParseErrors) {
   const test::TempDir dir("partgrasp-trajectory");
+  // The message for `text`, which must start with the file's name ("" when it reads).
   const auto error = [&](const std::string& text) -> std::string {
     test::write_text(dir / "x.json", text);
     try {
       read_trajectory_json(dir / "x.json");
     } catch (const ParseError& e) {
-      return e.what();
+      const std::string m = e.what();
+      EXPECT_EQ(e.file(), (dir / "x.json").string());
+      EXPECT_TRUE(m.starts_with((dir / "x.json").string())) << m;
+      return m;
     }
     return "";
   };
@@ -227,10 +250,12 @@ TEST(Trajectory, BadJsonFilesAreParseErrors) {
   std::string s = good;
   s.replace(s.find("[0, 0.5]"), 8, "[0, 1e400]");
   EXPECT_NE(error(s).find("invalid JSON"), std::string::npos) << error(s);
-  EXPECT_NE(error(R"({"format": "other", "version": 1})").find("format"), std::string::npos);
+  EXPECT_NE(error(R"({"format": "other", "version": 1})")
+                .find("format: expected \"partgrasp-joint-trajectory\""),
+            std::string::npos);
   s = good;
   s.replace(s.find("\"version\": 1"), 12, "\"version\": 2");
-  EXPECT_NE(error(s).find("version"), std::string::npos);
+  EXPECT_NE(error(s).find("version: expected 1"), std::string::npos) << error(s);
   s = good;
   s.replace(s.find("[[0], [1]]"), 10, "[[0], [1, 2]]");
   EXPECT_NE(error(s).find("sample 1"), std::string::npos) << error(s);
@@ -258,7 +283,13 @@ TEST(Trajectory, BadJsonFilesAreParseErrors) {
     FAIL();
   } catch (const ParseError& e) {
     EXPECT_EQ(e.line(), 3);
+    EXPECT_NE(std::string(e.what()).find("lines.json line 3: invalid JSON"), std::string::npos)
+        << e.what();
   }
+  const std::string missing =
+      test::error_of<ParseError>([&] { read_trajectory_json(dir / "missing.json"); });
+  EXPECT_NE(missing.find((dir / "missing.json").string() + ": cannot open"), std::string::npos)
+      << missing;
 }
 
 TEST(Trajectory, RejectsBadInput) {

@@ -212,6 +212,63 @@ TEST(PartDataset, CountsAreBoundedByTheBytesLeft) {
   expect_parse_error(dir / "beyond.pgds", "image 0 rows slabs: entries 8589934592..");
 }
 
+// The byte offset of the first element of table `k` (0 slabs, 1 runs, 2 label runs, 3 label
+// offsets) of a format-3 file, and its element count.
+std::pair<std::size_t, std::uint64_t> table_of(const std::string& file, int k) {
+  std::uint32_t json_size;
+  std::memcpy(&json_size, file.data() + 24, 4);
+  std::size_t at = (24 + 4 + json_size + 7) / 8 * 8;
+  std::uint64_t count;
+  std::memcpy(&count, file.data() + at, 8);
+  at += 8 + count * 108;
+  const std::size_t element_bytes[] = {28, 4, 6, 4};
+  for (int t = 0;; ++t) {
+    at = (at + 7) / 8 * 8;
+    std::memcpy(&count, file.data() + at, 8);
+    if (t == k) return {at + 8, count};
+    at += 8 + count * element_bytes[t];
+  }
+}
+
+TEST(PartDataset, TablesBehindAGoodChecksumAreStillChecked) {
+  // Well-formed and correctly checksummed, but a label run says something the dataset cannot
+  // mean: named by image and value.
+  const PartDataset& ds = small_dataset();
+  test::TempDir dir;
+  save_part_dataset(ds, dir / "ds.pgds");
+  const std::string good = file_bytes(dir / "ds.pgds");
+  const auto [label_runs_at, label_runs] = table_of(good, 2);
+  ASSERT_EQ(label_runs, [&] {
+    std::uint64_t n = 0;
+    for (const DatasetImage& im : ds.images) n += im.labels.runs.size();
+    return n;
+  }());
+  // The first image with label runs owns the table's first run.
+  int first_labelled = 0;
+  while (ds.images[first_labelled].labels.runs.empty()) ++first_labelled;
+  const std::string image = "image " + std::to_string(first_labelled);
+  const int labels =
+      int(ds.categories[ds.clouds[ds.images[first_labelled].cloud].category].labels.size());
+
+  std::string bad_label = good;
+  const std::int16_t label = 99;
+  std::memcpy(bad_label.data() + label_runs_at + 4, &label, 2);
+  test::write_text(dir / "label.pgds", with_checksum(bad_label));
+  expect_parse_error(dir / "label.pgds",
+                     image + ": label 99 but the category has " + std::to_string(labels));
+
+  std::string bad_run = good;
+  const std::int16_t first = 500;  // past the 64-pixel row, and after `last`
+  std::memcpy(bad_run.data() + label_runs_at, &first, 2);
+  test::write_text(dir / "run.pgds", with_checksum(bad_run));
+  expect_parse_error(dir / "run.pgds", image + ": label run out of range");
+
+  std::string bad_json = good;
+  bad_json[24 + 4] = '[';  // the metadata JSON's opening brace
+  test::write_text(dir / "json.pgds", with_checksum(bad_json));
+  expect_parse_error(dir / "json.pgds", "metadata: bad JSON");
+}
+
 TEST(PartDataset, RejectsUnlabelledAndBadLabels) {
   auto clouds = test::builtin_training_set({"mug"}, 1);
   clouds[0].cloud.labels.clear();

@@ -3,6 +3,9 @@
 #include <cmath>
 #include <string>
 
+#include <optional>
+#include <type_traits>
+
 #include <nlohmann/json.hpp>
 
 #include "partgrasp/engine/camera.hpp"
@@ -81,30 +84,59 @@ std::string to_json(const BishPaParams& p) {
   return j.dump();
 }
 
+namespace {
+
+// The value of `key` as a T, or InvalidInput naming the key and what it must be.
+template <typename T>
+T field(const nlohmann::json& j, const char* key, std::optional<T> fallback = std::nullopt) {
+  const auto it = j.find(key);
+  if (it == j.end()) {
+    if (fallback) return *fallback;
+    throw InvalidInput(std::string("missing key \"") + key + "\"");
+  }
+  const bool ok = std::is_same_v<T, bool>          ? it->is_boolean()
+                  : std::is_same_v<T, std::string> ? it->is_string()
+                  : std::is_integral_v<T>          ? it->is_number_integer()
+                                                   : it->is_number();
+  if (!ok) {
+    const char* kind = std::is_same_v<T, bool>          ? "true or false"
+                       : std::is_same_v<T, std::string> ? "a string"
+                       : std::is_integral_v<T>          ? "an integer"
+                                                        : "a number";
+    throw InvalidInput(std::string(key) + ": " + it->dump() + ", expected " + kind);
+  }
+  return it->get<T>();
+}
+
+}  // namespace
+
 BishPaParams bish_pa_params_from_json(std::string_view json, const std::string& what) {
   BishPaParams p;
   try {
     const nlohmann::json j = nlohmann::json::parse(json);
-    p.name = j.at("name").get<std::string>();
-    p.image_size = j.at("image_size").get<int>();
-    p.dataset_slabs = j.at("dataset_slabs").get<int>();
-    p.test_slabs = j.at("test_slabs").get<int>();
-    p.views = j.at("views").get<std::string>();
-    p.centre = centre_mode_from_string(j.at("centre").get<std::string>());
-    p.surfel_radius = j.at("surfel_radius").get<float>();
-    p.drop_border = j.at("drop_border").get<bool>();
-    p.slab_method = slab_method_from_string(j.at("slab_method").get<std::string>());
-    p.dp_compat = j.at("dp_compat").get<bool>();
-    p.prototypes = j.at("prototypes").get<int>();
-    p.prototypes_compat = j.at("prototypes_compat").get<bool>();
-    p.seed = j.at("seed").get<std::uint64_t>();
-    p.surfels_compat = j.value("surfels_compat", false);
-    p.compat_base_radius = j.value("compat_base_radius", 0.005f);
-    p.clip_compat = j.value("clip_compat", false);
-  } catch (const nlohmann::json::exception& e) {
+    if (!j.is_object()) throw InvalidInput("expected a JSON object");
+    p.name = field<std::string>(j, "name");
+    p.image_size = field<int>(j, "image_size");
+    p.dataset_slabs = field<int>(j, "dataset_slabs");
+    p.test_slabs = field<int>(j, "test_slabs");
+    p.views = field<std::string>(j, "views");
+    p.centre = centre_mode_from_string(field<std::string>(j, "centre"));
+    p.surfel_radius = field<float>(j, "surfel_radius");
+    p.drop_border = field<bool>(j, "drop_border");
+    p.slab_method = slab_method_from_string(field<std::string>(j, "slab_method"));
+    p.dp_compat = field<bool>(j, "dp_compat");
+    p.prototypes = field<int>(j, "prototypes");
+    p.prototypes_compat = field<bool>(j, "prototypes_compat");
+    p.seed = field<std::uint64_t>(j, "seed");
+    p.surfels_compat = field<bool>(j, "surfels_compat", false);
+    p.compat_base_radius = field<float>(j, "compat_base_radius", 0.005f);
+    p.clip_compat = field<bool>(j, "clip_compat", false);
+    validate(p);
+  } catch (const nlohmann::json::exception& e) {  // not JSON, or a number out of its type's range
+    throw InvalidInput(what + ": BiSH-PA parameters: " + e.what());
+  } catch (const InvalidInput& e) {  // a key missing or of a wrong type, an unknown name, a range
     throw InvalidInput(what + ": BiSH-PA parameters: " + e.what());
   }
-  validate(p);
   return p;
 }
 

@@ -301,7 +301,7 @@ void parse_metadata(Reader& r, PartDataset& ds) {
   const std::string_view json = r.take(json_size, "metadata");
   try {
     const nlohmann::json meta = nlohmann::json::parse(json);
-    ds.params = bish_pa_params_from_json(meta.at("params").dump(), r.file());
+    ds.params = bish_pa_params_from_json(meta.at("params").dump(), "params");
     for (const auto& c : meta.at("categories"))
       ds.categories.push_back({c.at("name").get<std::string>(),
                                c.at("labels").get<std::vector<std::string>>(),
@@ -315,11 +315,6 @@ void parse_metadata(Reader& r, PartDataset& ds) {
     r.fail("metadata", std::string("bad JSON: ") + e.what());
   } catch (const InvalidInput& e) {
     r.fail("metadata", e.what());
-  }
-  try {
-    validate(ds.params);
-  } catch (const InvalidInput& e) {
-    r.fail("params", e.what());
   }
 }
 
