@@ -165,10 +165,11 @@ TEST(DepthFolder, BadInputNamesTheFile) {
                             "within 0.02 s of its timestamp 5.000000"});
   // A line that is not 'timestamp filename'.
   test::write_text(d / "depth.txt", "0 depth/0.000000.png\n0.1 two words\n");
-  expect_error<ParseError>([&] { read_depth_folder(d, small_K()); }, {"depth.txt line 2"});
+  expect_error<ParseError>([&] { read_depth_folder(d, small_K()); },
+                           {"depth.txt line 2: expected 'timestamp filename'"});
   test::write_text(d / "depth.txt", "x depth/0.000000.png\n");
   expect_error<ParseError>([&] { read_depth_folder(d, small_K()); },
-                           {"depth.txt line 1", "timestamp 'x'"});
+                           {"depth.txt line 1", "timestamp 'x', expected a finite number"});
   // A missing image, an 8-bit image.
   test::write_text(d / "depth.txt", "0 depth/missing.png\n");
   expect_error<ParseError>([&] { read_depth_folder(d, small_K()); },

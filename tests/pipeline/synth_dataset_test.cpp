@@ -135,8 +135,10 @@ TEST(SynthFolder, PartsFileFixesTheLabelOrderAndRefusesUnlistedColours) {
   try {
     load_labelled_folder_clouds(dir.path(), {}, false);
     ADD_FAILURE() << "a colour missing from parts.tsv was accepted";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("fourleg_0.pcd"), std::string::npos) << e.what();
+  } catch (const ParseError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("fourleg_0.pcd: point "), std::string::npos) << m;
+    EXPECT_NE(m.find(") is not in the label table"), std::string::npos) << m;
   }
 }
 
