@@ -3,9 +3,14 @@
 #   scripts/sanitize.sh [address|thread] [LABEL...]
 # address (default): AddressSanitizer + UndefinedBehaviorSanitizer (and LeakSanitizer) in
 #   build-asan/, every test of the given ctest labels (default: kernels engine pipeline cli).
-# thread: ThreadSanitizer in build-tsan/, the tests of the engine's and kernels' parallel code
-#   on oneTBB: the CPU and Embree projectors, ray casting, mesh sampling, normal estimation and
-#   the BiSH image search.
+# thread: ThreadSanitizer in build-tsan/, the tests of the parallel code on oneTBB: the CPU and
+#   Embree projectors, ray casting, mesh sampling, normal estimation, the BiSH image search,
+#   dataset building, categorisation and segmentation, and a `partgrasp batch` run on two
+#   threads. TSan must see inside oneTBB too (Debian's is not instrumented, and every
+#   parallel_for then reports races in oneTBB's own task objects), so the first run fetches the
+#   source of the installed oneTBB version from Debian (`apt-get source`, through a temporary
+#   deb-src list: the system's apt configuration is not touched), builds it with TSan into
+#   build-tsan/onetbb/ and runs the tests with it.
 # Any report fails the test that produced it (halt_on_error), so the script's exit status is the
 # suite's. Known reports from libraries partgrasp does not build are suppressed in
 # scripts/sanitizers/*.supp, each with its reason.
@@ -36,13 +41,43 @@ case "$mode" in
     ;;
 esac
 
+# The installed oneTBB, built with ThreadSanitizer, in build-tsan/onetbb/install (once).
+instrumented_onetbb() {
+  local root="$PWD/build-tsan/onetbb"
+  if [ -f "$root/install/lib/cmake/TBB/TBBConfig.cmake" ]; then return; fi
+  local version
+  version=$(dpkg-query -W -f='${Version}' libtbb-dev)
+  mkdir -p "$root/apt/lists/partial" "$root/src"
+  echo "deb-src [signed-by=/usr/share/keyrings/debian-archive-keyring.gpg]" \
+    "http://deb.debian.org/debian bookworm main" >"$root/apt/sources.list"
+  local apt=(-o "Dir::Etc::SourceList=$root/apt/sources.list" -o Dir::Etc::SourceParts=/dev/null
+    -o "Dir::State::Lists=$root/apt/lists")
+  echo "sanitize.sh: fetching Debian's oneTBB $version source to build it with TSan"
+  apt-get -q "${apt[@]}" update >/dev/null
+  (cd "$root/src" && apt-get -q "${apt[@]}" source --download-only "onetbb=$version" >/dev/null)
+  tar -xf "$root"/src/onetbb_*.orig.tar.* -C "$root/src"
+  cmake -S "$(ls -d "$root"/src/oneTBB-*/)" -B "$root/build" -G Ninja \
+    -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTBB_SANITIZE=thread -DTBB_TEST=OFF -DTBB_STRICT=OFF \
+    -DTBB_EXAMPLES=OFF -DTBBMALLOC_BUILD=OFF -DCMAKE_INSTALL_PREFIX="$root/install" \
+    -DCMAKE_INSTALL_LIBDIR=lib >/dev/null
+  cmake --build "$root/build" --target install >/dev/null
+}
+tbb_option=()
+if [ "$mode" = thread ]; then
+  instrumented_onetbb
+  tbb_option=(-DTBB_DIR="$PWD/build-tsan/onetbb/install/lib/cmake/TBB")
+  # Every library that links libtbb.so.12 (OpenCV, PCL) gets the instrumented one.
+  export LD_LIBRARY_PATH="$PWD/build-tsan/onetbb/install/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
+fi
+
 # -O1 without NDEBUG: assertions on, and a third of -O3's compile time under the sanitizers (it
 # finds the same errors); the sanitizer flags add -g1 -fno-omit-frame-pointer
 # (cmake/partgrasp_options.cmake). No benchmarks, and no Python module (it would need the
 # sanitizer runtime preloaded into Python).
 cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE=-O1 \
   -DCMAKE_C_FLAGS_RELEASE=-O1 "${launcher[@]}" \
-  -DPARTGRASP_SANITIZE="$sanitize" -DPARTGRASP_BUILD_BENCH=OFF -DPARTGRASP_BUILD_PYTHON=OFF >/dev/null
+  -DPARTGRASP_SANITIZE="$sanitize" -DPARTGRASP_BUILD_BENCH=OFF -DPARTGRASP_BUILD_PYTHON=OFF \
+  "${tbb_option[@]}" >/dev/null
 
 # Build only what the chosen labels run: the test programs of each layer label, and the CLI for
 # the cli label.
@@ -55,7 +90,8 @@ for label in "${labels[@]}"; do
     cli) targets+=(partgrasp) ;;
     tsan) targets+=(engine_projector_cpu_test engine_projector_embree_test engine_ray_scene_test
       engine_mesh_to_surfels_test engine_normals_test engine_projector_agreement_test
-      kernels_image_search_test) ;;
+      kernels_image_search_test pipeline_part_dataset_test pipeline_recognition_test
+      pipeline_label_optimization_test partgrasp) ;;
     *)
       echo "$0: unknown label '$label' (kernels, engine, pipeline, cli; tsan in thread mode)" >&2
       exit 2
@@ -76,9 +112,19 @@ if [ "$mode" = thread ]; then
   # The parallel code's test programs, one after the other, each on every core.
   failed=0
   for t in "${targets[@]}"; do
+    [ "$t" = partgrasp ] && continue
     echo "== $t"
     "$build/tests/$t" --gtest_brief=1 || failed=1
   done
+  # A batch on two threads: inputs in parallel, each with its own parallel stages.
+  echo "== partgrasp batch segment --threads 2"
+  work="$build/batch-tsan"
+  rm -rf "$work"
+  mkdir -p "$work"
+  cli="$build/bindings/cli/partgrasp"
+  "$cli" dataset build --from builtin --out "$work/ds.pgds" >/dev/null || failed=1
+  "$cli" batch segment --dataset "$work/ds.pgds" --threads 2 --out "$work/out" --inputs \
+    builtin:mug builtin:torus builtin:box builtin:sphere synth:cup:3 synth:pan:4 || failed=1
   exit "$failed"
 fi
 label_regex="^($(

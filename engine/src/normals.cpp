@@ -57,7 +57,15 @@ NormalEstimationReport estimate_normals(SurfelCloud& cloud,
   if (cloud.normals.size() != 3 * n) cloud.normals.assign(3 * n, 0.f);  // no previous normals
 
   auto points = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>(to_pcl_xyz(cloud));
-  pcl::NormalEstimationOMP<pcl::PointXYZ, pcl::Normal> estimator(thread_count());
+#if defined(__SANITIZE_THREAD__)
+  // libgomp (PCL's OpenMP runtime) is not instrumented, so ThreadSanitizer cannot follow an
+  // OpenMP region and reports its pool threads as racing with the next call: one thread there.
+  // The normals do not depend on the thread count.
+  const int omp_threads = 1;
+#else
+  const int omp_threads = thread_count();
+#endif
+  pcl::NormalEstimationOMP<pcl::PointXYZ, pcl::Normal> estimator(omp_threads);
   estimator.setInputCloud(points);
   estimator.setSearchMethod(pcl::make_shared<pcl::search::KdTree<pcl::PointXYZ>>());
   if (options.radius > 0.f)
