@@ -39,13 +39,6 @@ std::pair<int, int> parse_shard(const std::string& text) {
   return {i, n};
 }
 
-GraspTask parse_plan_task(const std::string& text) {
-  const std::size_t colon = text.find(':');
-  if (colon == std::string::npos || colon == 0 || colon + 1 == text.size())
-    throw InvalidInput("--task '" + text + "': expected CATEGORY:PART, e.g. cup:handle");
-  return {text.substr(0, colon), text.substr(colon + 1)};
-}
-
 // "\r12 / 100 inputs, 1 failed, 3.2 per s, ETA 28 s" on a terminal; nothing otherwise.
 std::function<void(const BatchProgress&)> batch_progress() {
   if (!isatty(STDERR_FILENO)) return {};
@@ -73,7 +66,7 @@ int run_batch_command(const BatchCommand::State& s, BatchTask task) {
   o.query.backend = s.query.backend;
   o.query.category = s.category;
   if (task == BatchTask::plan) {
-    o.plan_task = parse_plan_task(s.task);
+    o.plan_task = parse_grasp_task(s.task);
     o.pipeline.completeness = s.completeness;
     o.pipeline.perception.viewpoint_filter = !s.no_filter;
     o.pipeline.categorize = o.query.categorize;

@@ -50,14 +50,6 @@ struct PlanCommands::State {
 
 namespace {
 
-GraspTask parse_task(const std::string& text) {
-  const std::size_t colon = text.find(':');
-  if (colon == std::string::npos || colon == 0 || colon + 1 == text.size() ||
-      text.find(':', colon + 1) != std::string::npos)
-    throw InvalidInput("--task '" + text + "': expected CATEGORY:PART, e.g. cup:handle");
-  return {text.substr(0, colon), text.substr(colon + 1)};
-}
-
 // The dataset to recognise with: a file, or generated objects of every family (10 each, seeds
 // 0..9; a scene's objects have other seeds), built in memory.
 PartDataset dataset_for(const std::string& path) {
@@ -126,7 +118,7 @@ int report(const PipelineResult& r, const PipelineOptions& o, const std::string&
 int run_plan(const PlanCommands::State& s) {
   const int inputs = !s.scene.empty() + !s.frames.empty() + !s.cloud.empty();
   if (inputs != 1) throw InvalidInput("plan: give exactly one of --scene, --frames and --cloud");
-  const GraspTask task = parse_task(s.task);
+  const GraspTask task = parse_grasp_task(s.task);
   const PartDataset dataset = dataset_for(s.dataset);
   const PipelineOptions o = pipeline_options(s);
   const Pipeline pipeline(dataset, o);
@@ -172,7 +164,7 @@ int run_eval_grasps(const PlanCommands::State& s) {
   GraspEvalOptions o;
   if (!s.tasks.empty()) {
     o.tasks.clear();
-    for (const std::string& t : s.tasks) o.tasks.push_back(parse_task(t));
+    for (const std::string& t : s.tasks) o.tasks.push_back(parse_grasp_task(t, "--tasks"));
   }
   o.scenes_per_task = s.scenes;
   o.completeness = s.levels;

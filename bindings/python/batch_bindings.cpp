@@ -24,13 +24,6 @@ namespace partgrasp::python {
 
 namespace {
 
-GraspTask parse_plan_task(const std::string& text) {
-  const std::size_t colon = text.find(':');
-  if (colon == std::string::npos || colon == 0 || colon + 1 == text.size())
-    raise_value_error("plan_task '" + text + "': expected CATEGORY:PART, e.g. cup:handle");
-  return {text.substr(0, colon), text.substr(colon + 1)};
-}
-
 py::dict item_dict(const BatchItem& item, BatchTask task) {
   py::dict d("input"_a = item.input, "status"_a = item.ok ? "ok" : "failed",
              "resumed"_a = item.resumed, "seconds"_a = item.seconds);
@@ -68,7 +61,7 @@ py::dict batch(const std::string& task_name, const std::vector<std::string>& inp
   o.query.category = category.value_or("");
   if (o.task == BatchTask::plan) {
     if (!plan_task) raise_value_error("batch('plan', ...) needs plan_task='CATEGORY:PART'");
-    o.plan_task = parse_plan_task(*plan_task);
+    o.plan_task = parse_grasp_task(*plan_task, "plan_task");
     o.pipeline.completeness = completeness;
     o.pipeline.perception.viewpoint_filter = viewpoint_filter;
     o.pipeline.categorize = o.query.categorize;

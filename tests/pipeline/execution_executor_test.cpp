@@ -133,3 +133,19 @@ TEST(SimulatedExecutor, NeedsARobot) {
 
 }  // namespace
 }  // namespace partgrasp
+
+namespace partgrasp {
+namespace {
+
+TEST(GraspTask, ParsesCategoryColonPartAndNamesTheOptionOtherwise) {
+  const GraspTask t = parse_grasp_task("cup:handle");
+  EXPECT_EQ(t.category, "cup");
+  EXPECT_EQ(t.part, "handle");
+  for (const char* bad : {"cup", "cup:", ":handle", "a:b:c", ""}) {
+    const std::string m = test::error_of<InvalidInput>([&] { parse_grasp_task(bad, "--tasks"); });
+    EXPECT_EQ(m, "--tasks '" + std::string(bad) + "': expected CATEGORY:PART, e.g. cup:handle");
+  }
+}
+
+}  // namespace
+}  // namespace partgrasp

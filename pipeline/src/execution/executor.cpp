@@ -19,6 +19,15 @@ std::string seconds_text(double t) {
 
 }  // namespace
 
+GraspTask parse_grasp_task(std::string_view text, std::string_view option) {
+  const std::size_t colon = text.find(':');
+  if (colon == std::string_view::npos || colon == 0 || colon + 1 == text.size() ||
+      text.find(':', colon + 1) != std::string_view::npos)
+    throw InvalidInput(std::string(option) + " '" + std::string(text) +
+                       "': expected CATEGORY:PART, e.g. cup:handle");
+  return {std::string(text.substr(0, colon)), std::string(text.substr(colon + 1))};
+}
+
 SimulatedExecutor::SimulatedExecutor(const CollisionWorld& world, std::vector<TruthObject> truth,
                                      ParallelJawGripper gripper, SimulatedExecutorOptions options)
     : world_(world), truth_(std::move(truth)), gripper_(gripper), options_(options) {

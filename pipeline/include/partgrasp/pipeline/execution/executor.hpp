@@ -12,6 +12,7 @@
 
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "partgrasp/engine/surfel_cloud.hpp"
@@ -26,6 +27,10 @@ struct GraspTask {
   std::string category;
   std::string part;
 };
+
+// "CATEGORY:PART" (e.g. "cup:handle") as a task. InvalidInput "<option> '<text>': expected
+// CATEGORY:PART, e.g. cup:handle" for anything else; `option` names where the text came from.
+GraspTask parse_grasp_task(std::string_view text, std::string_view option = "--task");
 
 struct ExecutionResult {
   bool success = false;
