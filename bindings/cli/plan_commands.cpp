@@ -55,8 +55,7 @@ namespace {
 PartDataset dataset_for(const std::string& path) {
   if (!path.empty()) return load_part_dataset(path);
   const auto t0 = std::chrono::steady_clock::now();
-  const BishPaParams params = bish_pa_params("P1");
-  PartDataset ds = build_part_dataset(synth_clouds(synth_categories(), 0, 10, params), params);
+  PartDataset ds = default_synth_dataset();
   std::printf("built the part dataset from 10 generated objects per family in %.1f s\n",
               seconds_since(t0));
   return ds;

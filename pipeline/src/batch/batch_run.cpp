@@ -74,8 +74,17 @@ std::string summary_name(const BatchOptions& o) {
   return "summary-" + std::to_string(o.shard) + "-of-" + std::to_string(o.shards) + ".jsonl";
 }
 
-// What the summary needs from a result: read back from a result file on resume.
-void take_result_fields(const nlohmann::json& j, BatchTask task, BatchItem& item) {
+// What the summary needs from a result: read back from a result file on resume. Only the
+// top-level fields named here are kept while parsing; a segment result's per-point arrays are
+// skipped, not built.
+void take_result_fields(const std::string& text, BatchTask task, BatchItem& item) {
+  const auto keep_summary_fields = [](int depth, nlohmann::json::parse_event_t event,
+                                      nlohmann::json& parsed) {
+    if (depth != 1 || event != nlohmann::json::parse_event_t::key) return true;
+    const std::string& key = parsed.get_ref<const std::string&>();
+    return key == "category" || key == "task" || key == "success" || key == "failure_cause";
+  };
+  const nlohmann::json j = nlohmann::json::parse(text, keep_summary_fields);
   if (task == BatchTask::plan) {
     item.category = j.at("task").at("category").get<std::string>();
     item.plan_success = j.at("success").get<bool>();
@@ -119,7 +128,7 @@ struct Runner {
     const auto t0 = std::chrono::steady_clock::now();
     if (o.resume && fs::exists(result_path)) {
       try {
-        take_result_fields(nlohmann::json::parse(read_file_bytes(result_path)), o.task, item);
+        take_result_fields(read_file_bytes(result_path), o.task, item);
         item.ok = item.resumed = true;
         item.result = result;
         return item;
@@ -195,9 +204,8 @@ std::string batch_item_json(const BatchItem& item, BatchTask task) {
 
 BatchSummary run_batch(const BatchOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
-  if (o.shards < 1 || o.shard < 0 || o.shard >= o.shards)
-    throw InvalidInput("shard " + std::to_string(o.shard) + "/" + std::to_string(o.shards) +
-                       ": expected I/N with 0 <= I < N");
+  // The shard first: a bad --shard is refused before the dataset is opened.
+  const std::vector<std::string> inputs = shard_inputs(o.inputs, o.shard, o.shards);
   if (o.dataset.empty() && o.task != BatchTask::plan)
     throw InvalidInput(std::string("batch ") + std::string(to_string(o.task)) +
                        ": a part dataset file is required (--dataset)");
@@ -210,13 +218,11 @@ BatchSummary run_batch(const BatchOptions& o) {
   if (!o.dataset.empty()) {
     ds = load_part_dataset(o.dataset);
   } else {
-    const BishPaParams params = bish_pa_params("P1");
-    ds = build_part_dataset(synth_clouds(synth_categories(), 0, 10, params), params);
+    ds = default_synth_dataset();
   }
   summary.dataset_open_s = seconds_since(t_open);
   if (o.task == BatchTask::plan) Pipeline(*ds, o.pipeline).check(o.plan_task);
 
-  const std::vector<std::string> inputs = shard_inputs(o.inputs, o.shard, o.shards);
   make_output_folder(o.out / "results");
   AbortHook hook;
   const Runner runner{o, *ds, hook};

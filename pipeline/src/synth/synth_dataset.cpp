@@ -69,6 +69,11 @@ std::vector<LabelledCloud> synth_clouds(const std::vector<std::string>& categori
   return out;
 }
 
+PartDataset default_synth_dataset() {
+  const BishPaParams params = bish_pa_params("P1");
+  return build_part_dataset(synth_clouds({}, 0, 10, params), params);
+}
+
 std::vector<LabelledCloud> scene_object_clouds(const Scene& scene, const fs::path& scene_dir,
                                                const BishPaParams& params) {
   std::vector<LabelledCloud> out;

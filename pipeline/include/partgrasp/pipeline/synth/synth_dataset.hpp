@@ -36,6 +36,10 @@ std::vector<LabelledCloud> synth_clouds(const std::vector<std::string>& categori
                                         std::uint64_t first_seed, int count,
                                         const BishPaParams& params = {});
 
+// The dataset `plan`, `demo` and `batch plan` recognise with when given none: members 0..9 of
+// every family, vertex surfels, parameter set P1 (the scenes' objects have other seeds).
+PartDataset default_synth_dataset();
+
 // A training source string for `dataset build --from`: "synth" (10 members per category, seeds
 // 0..9), "synth:N" (seeds 0..N-1) or "synth:N:S" (seeds S..S+N-1). Returns false when `source`
 // does not start with "synth"; throws InvalidInput naming the accepted forms when it does but
