@@ -33,7 +33,7 @@ struct PlanCommands::State {
   CLI::App* eval_grasps = nullptr;
   // plan
   std::string scene, frames, cloud, poses, task = "cup:handle", dataset, out, robot = "ur5";
-  double completeness = 1.0;
+  double completeness = 1.0, category_tolerance = PipelineOptions().category_tolerance;
   bool no_filter = false, known_category = false;
   QueryArgs query;
   // demo
@@ -76,6 +76,7 @@ PipelineOptions pipeline_options(const PlanCommands::State& s) {
   o.completeness = s.completeness;
   o.perception.viewpoint_filter = !s.no_filter;
   o.known_category = s.known_category;
+  o.category_tolerance = s.category_tolerance;
   o.categorize = s.query.categorize();
   o.segment = s.query.segment();
   o.backend = s.query.backend;
@@ -177,6 +178,15 @@ int run_eval_grasps(const PlanCommands::State& s) {
   return 0;
 }
 
+// --category-tolerance, for plan and eval grasps.
+void add_category_tolerance(CLI::App* app, double& tolerance) {
+  app->add_option("--category-tolerance", tolerance,
+                  "Also take a cluster whose score for the task's category is within this "
+                  "fraction of its best (0: its best category only)")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+}
+
 }  // namespace
 
 PlanCommands::PlanCommands() : state_(std::make_unique<State>()) {}
@@ -203,6 +213,7 @@ void PlanCommands::add_to(CLI::App& app) {
       ->capture_default_str();
   s.plan->add_flag("--known-category", s.known_category,
                    "Every cluster is of the task's category: skip categorisation");
+  add_category_tolerance(s.plan, s.category_tolerance);
   s.plan->add_option("--out", s.out, "Output folder")->required();
   s.query.add_to(s.plan);
 
@@ -234,6 +245,7 @@ void PlanCommands::add_to(CLI::App& app) {
   s.eval_grasps->add_option("--json", s.json, "Write the trials as JSON");
   s.eval_grasps->add_option("--markdown", s.markdown, "Write the summary table as Markdown");
   s.eval_grasps->add_option("--plot", s.plot, "Write the successes and failures as a PNG plot");
+  add_category_tolerance(s.eval_grasps, s.category_tolerance);
   s.query.add_to(s.eval_grasps);
 }
 

@@ -143,6 +143,40 @@ TEST(Pipeline, NoObjectOfTheCategoryIsAFailureNotACrash) {
   EXPECT_FALSE(r.execution.has_value());
 }
 
+// The category tolerance: a cluster is segmented as the task's category when it categorises as
+// it, or when its score for it is within the tolerance of its best; 0 is the paper's rule.
+TEST(Pipeline, CategoryToleranceAdmitsCloseRunnersUpOnly) {
+  const Scene scene = two_objects({"hammer", "pan"}, 5);
+  for (const double tolerance : {0.0, 0.05, 1.0}) {
+    PipelineOptions o;
+    o.category_tolerance = tolerance;
+    const PipelineResult r = Pipeline(dataset(), o).run(scene, ".", {"jug", "handle"});
+    ASSERT_FALSE(r.clusters.empty());
+    int candidates = 0;
+    for (const RecognizedCluster& c : r.clusters) {
+      EXPECT_GE(c.task_score_ratio, 1.0);
+      EXPECT_EQ(c.task_score_ratio == 1.0, c.category == "jug") << c.category;
+      const bool candidate = c.category == "jug" || c.task_score_ratio <= 1 + tolerance;
+      // A candidate is segmented unless no point got a vote; a non-candidate never is.
+      if (!candidate) EXPECT_FALSE(c.segmented) << "tolerance " << tolerance;
+      candidates += candidate;
+    }
+    if (candidates == 0) EXPECT_EQ(r.failure_cause, "no object of the category");
+    // Neither a hammer nor a pan scores within 5 % of its best as a jug.
+    if (tolerance <= 0.05) EXPECT_EQ(candidates, 0) << "tolerance " << tolerance;
+    if (tolerance == 1.0) {
+      // The pan scores 1.46 times its best as a jug, the hammer 2.03 times: the pan is segmented
+      // as a jug.
+      EXPECT_GE(candidates, 1);
+      for (const RecognizedCluster& c : r.clusters)
+        if (c.task_score_ratio <= 2.0) EXPECT_TRUE(c.segmented) << c.category;
+    }
+  }
+  PipelineOptions bad;
+  bad.category_tolerance = -0.1;
+  EXPECT_THROW(Pipeline(dataset(), bad), InvalidInput);
+}
+
 // Entering later: a known category skips categorisation; own grasps replace generation. Grasps
 // far out of the arm's reach give "no motion plan", with every attempt recorded.
 TEST(Pipeline, KnownCategoryAndOwnGrasps) {

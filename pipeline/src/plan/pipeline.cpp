@@ -158,6 +158,8 @@ Pipeline::Pipeline(const PartDataset& dataset, PipelineOptions options)
     : dataset_(dataset), options_(std::move(options)) {
   if (!(options_.completeness > 0 && options_.completeness <= 1))
     throw InvalidInput("pipeline: completeness must be in (0, 1]");
+  if (!(options_.category_tolerance >= 0 && options_.category_tolerance <= 1))
+    throw InvalidInput("pipeline: category_tolerance must be in [0, 1]");
   if (!(options_.obstacle_height > 0)) throw InvalidInput("pipeline: obstacle_height must be > 0");
 }
 
@@ -276,13 +278,22 @@ PipelineResult Pipeline::plan(Perception perception, const GraspTask& task, Task
     auto t = Clock::now();
     const TestViews views = make_partial_test_views(rc.cloud, dataset_.params,
                                                     object.views.recognition_views(), o.backend);
+    // c: the category the cluster is segmented as, or -1 when it is not a candidate.
     int c = category;
     if (!o.known_category) {
-      c = categorize(dataset_, views, o.categorize).category;
-      report(PipelineStage::categorize,
-             "cluster_" + std::to_string(i) + ": " + dataset_.categories[c].name);
+      const Categorization cz = categorize(dataset_, views, o.categorize);
+      rc.category = dataset_.categories[cz.category].name;
+      const std::int64_t best = cz.scores[cz.category], own = cz.scores[category];
+      rc.task_score_ratio = best > 0 ? double(own) / double(best) : own == 0 ? 1.0 : 0.0;
+      if (cz.category != category && !(rc.task_score_ratio <= 1 + o.category_tolerance)) c = -1;
+      report(PipelineStage::categorize, "cluster_" + std::to_string(i) + ": " + rc.category +
+                                            (c == category && cz.category != category
+                                                 ? " (" + task.category + " within the tolerance)"
+                                                 : ""));
+    } else {
+      rc.category = dc.name;
+      rc.task_score_ratio = 1;
     }
-    rc.category = dataset_.categories[c].name;
     r.times.categorize += seconds_since(t);
     if (c == category) {
       t = Clock::now();
@@ -302,12 +313,19 @@ PipelineResult Pipeline::plan(Perception perception, const GraspTask& task, Task
     r.clusters.push_back(std::move(rc));
   }
 
-  // Targets: the clusters of the category, most l* points first (ties: lower index).
+  // Targets: the segmented clusters with points of l*. Those that categorise as the task's
+  // category first, then those within the tolerance, closest first; within each, most l*
+  // points first (ties: lower index).
   std::vector<int> targets;
   for (int i = 0; i < int(r.clusters.size()); ++i)
     if (r.clusters[i].segmented && r.clusters[i].part_points > 0) targets.push_back(i);
   std::stable_sort(targets.begin(), targets.end(), [&](int a, int b) {
-    return r.clusters[a].part_points > r.clusters[b].part_points;
+    const RecognizedCluster &ca = r.clusters[a], &cb = r.clusters[b];
+    const bool exact_a = ca.category == task.category, exact_b = cb.category == task.category;
+    if (exact_a != exact_b) return exact_a;
+    if (!exact_a && ca.task_score_ratio != cb.task_score_ratio)
+      return ca.task_score_ratio < cb.task_score_ratio;
+    return ca.part_points > cb.part_points;
   });
   const auto finish = [&] {
     r.times.planning = r.times.viewpoint_filter + r.times.categorize + r.times.segment +

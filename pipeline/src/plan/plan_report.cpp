@@ -162,6 +162,7 @@ std::string pipeline_result_json(const PipelineResult& r, const PipelineOptions&
     nlohmann::json j = {{"name", "cluster_" + std::to_string(c.cluster)},
                         {"surfels", c.cloud.size()},
                         {"category", c.category},
+                        {"task_score_ratio", c.task_score_ratio},
                         {"segmented", c.segmented}};
     if (c.segmented) j["part_points"] = c.part_points;
     if (c.truth_object >= 0) j["truth_object"] = c.truth_object;

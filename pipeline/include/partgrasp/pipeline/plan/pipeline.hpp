@@ -67,6 +67,11 @@ struct PipelineOptions {
   // The target's category is known: every cluster is taken to be of the task's category and
   // categorisation is skipped.
   bool known_category = false;
+  // The task names the category, so a cluster whose categorisation score (eq. (5)) for it is
+  // within this fraction of the cluster's best score is taken as a candidate too, after the
+  // clusters that categorise as it outright (docs/pipeline.md, "Choosing the target"). 0 is
+  // the paper's rule: only a cluster whose argmin is the task's category.
+  double category_tolerance = 0.05;
   // Grasps and motion. `grasps.max_grasps` = 0 keeps every candidate.
   GraspOptions grasps;
   GraspMotionOptions motion;
@@ -93,7 +98,10 @@ struct PipelineOptions {
 struct RecognizedCluster {
   int cluster = -1;      // index into Perception::objects
   std::string category;  // "" when not categorised (known_category: the task's)
-  SurfelCloud cloud;     // T_i with the segmentation's labels when segmented
+  // The cluster's score for the task's category over its best score (1: it categorises as
+  // the task's category; 0 when not categorised).
+  double task_score_ratio = 0;
+  SurfelCloud cloud;  // T_i with the segmentation's labels when segmented
   bool segmented = false;
   int part_points = 0;    // points labelled l* (when segmented)
   int truth_object = -1;  // the scene object it mostly came from (-1 unknown)
