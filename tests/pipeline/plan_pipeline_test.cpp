@@ -158,18 +158,27 @@ TEST(Pipeline, CategoryToleranceAdmitsCloseRunnersUpOnly) {
       EXPECT_EQ(c.task_score_ratio == 1.0, c.category == "jug") << c.category;
       const bool candidate = c.category == "jug" || c.task_score_ratio <= 1 + tolerance;
       // A candidate is segmented unless no point got a vote; a non-candidate never is.
-      if (!candidate) EXPECT_FALSE(c.segmented) << "tolerance " << tolerance;
+      if (!candidate) {
+        EXPECT_FALSE(c.segmented) << "tolerance " << tolerance;
+      }
       candidates += candidate;
     }
-    if (candidates == 0) EXPECT_EQ(r.failure_cause, "no object of the category");
+    if (candidates == 0) {
+      EXPECT_EQ(r.failure_cause, "no object of the category");
+    }
     // Neither a hammer nor a pan scores within 5 % of its best as a jug.
-    if (tolerance <= 0.05) EXPECT_EQ(candidates, 0) << "tolerance " << tolerance;
+    if (tolerance <= 0.05) {
+      EXPECT_EQ(candidates, 0) << "tolerance " << tolerance;
+    }
     if (tolerance == 1.0) {
       // The pan scores 1.46 times its best as a jug, the hammer 2.03 times: the pan is segmented
       // as a jug.
       EXPECT_GE(candidates, 1);
-      for (const RecognizedCluster& c : r.clusters)
-        if (c.task_score_ratio <= 2.0) EXPECT_TRUE(c.segmented) << c.category;
+      for (const RecognizedCluster& c : r.clusters) {
+        if (c.task_score_ratio <= 2.0) {
+          EXPECT_TRUE(c.segmented) << c.category;
+        }
+      }
     }
   }
   PipelineOptions bad;
