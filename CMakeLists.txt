@@ -39,6 +39,9 @@ find_package(CLI11 REQUIRED)
 # only a pkg-config file.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MAXFLOW REQUIRED IMPORTED_TARGET maxflow)
+# TinyXML, the XML parser urdfdom uses: the URDF loader parses with it first, for the line of a
+# malformed file (urdfdom reports the error without it).
+pkg_check_modules(TINYXML REQUIRED IMPORTED_TARGET tinyxml)
 if(PARTGRASP_WITH_EGL)
   find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
 endif()

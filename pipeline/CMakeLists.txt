@@ -9,7 +9,7 @@ target_include_directories(partgrasp_pipeline PUBLIC
 # evaluation plots' drawing and text) stay private to .cpp files.
 target_link_libraries(partgrasp_pipeline PUBLIC partgrasp::engine
   PRIVATE partgrasp_flags ${PCL_LIBRARIES} octomap fcl ${OMPL_LIBRARIES} urdfdom::urdfdom_model
-          PkgConfig::MAXFLOW nlohmann_json::nlohmann_json ${OpenCV_LIBS} ZLIB::ZLIB)
+          PkgConfig::MAXFLOW PkgConfig::TINYXML nlohmann_json::nlohmann_json ${OpenCV_LIBS} ZLIB::ZLIB)
 target_include_directories(partgrasp_pipeline SYSTEM PRIVATE ${PCL_INCLUDE_DIRS} ${OMPL_INCLUDE_DIRS}
   ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(partgrasp_pipeline PRIVATE ${PCL_DEFINITIONS})

@@ -10,7 +10,7 @@ packages=(
   libeigen3-dev libpcl-dev libembree-dev libtbb-dev libopencv-dev zlib1g-dev
   libegl-dev libopengl-dev libgles-dev libegl-mesa0 libgl1-mesa-dri
   # pipeline (graph-cut label optimisation, occupancy octree, collision, planning, robot models)
-  libmaxflow-dev liboctomap-dev libfcl-dev libompl-dev liburdfdom-dev
+  libmaxflow-dev liboctomap-dev libfcl-dev libompl-dev liburdfdom-dev libtinyxml-dev
   # bindings and tests
   nlohmann-json3-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
   pybind11-dev python3-dev python3-numpy python3-pytest

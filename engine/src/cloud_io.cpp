@@ -297,12 +297,15 @@ PcdHeader parse_pcd_header(std::string_view bytes, const std::string& name) {
   if (!have_fields) cur.fail("the PCD header has no FIELDS line");
   if (!have_width) cur.fail("the PCD header has no WIDTH line");
   const std::size_t nf = h.fields.size();
+  // A missing SIZE or TYPE line is reported as missing, at the DATA line that ends the header.
+  if (sizes_line == 0) cur.fail("the PCD header has no SIZE line (expected one size per field)");
+  if (types_line == 0) cur.fail("the PCD header has no TYPE line (expected one type per field)");
   if (sizes.size() != nf)
-    throw ParseError(name, sizes_line ? sizes_line : cur.line_number(),
+    throw ParseError(name, sizes_line,
                      "SIZE has " + std::to_string(sizes.size()) + " values for " +
                          std::to_string(nf) + " fields");
   if (types.size() != nf)
-    throw ParseError(name, types_line ? types_line : cur.line_number(),
+    throw ParseError(name, types_line,
                      "TYPE has " + std::to_string(types.size()) + " values for " +
                          std::to_string(nf) + " fields");
   if (!counts.empty() && counts.size() != nf)
@@ -631,7 +634,8 @@ CloudFile parse_ply_cloud(std::string_view bytes, const std::string& name,
   RawPoints raw;
   raw.file = name;
   raw.element = "vertex";
-  for (const std::string& c : h.comments) detail::parse_label_comment(c, raw.named_labels, name, 0);
+  for (std::size_t i = 0; i < h.comments.size(); ++i)
+    detail::parse_label_comment(h.comments[i], raw.named_labels, name, h.comment_lines[i]);
   const int vi = h.find("vertex");
   if (vi < 0) throw ParseError(name, 0, "the PLY header has no 'element vertex'");
   const ply::Element& ve = h.elements[static_cast<std::size_t>(vi)];

@@ -295,7 +295,8 @@ int find_scalar(const ply::Element& e, std::string_view prop, const std::string&
 TriMesh parse_ply_mesh(std::string_view bytes, const std::string& name) {
   TriMesh mesh;
   const ply::Header h = ply::parse_header(bytes, name);
-  for (const std::string& c : h.comments) detail::parse_label_comment(c, mesh.label_set, name, 0);
+  for (std::size_t i = 0; i < h.comments.size(); ++i)
+    detail::parse_label_comment(h.comments[i], mesh.label_set, name, h.comment_lines[i]);
   const int vi = h.find("vertex");
   if (vi < 0) throw ParseError(name, 0, "the PLY header has no 'element vertex'");
   const int fi = h.find("face");

@@ -164,6 +164,7 @@ Header parse_header(std::string_view bytes, const std::string& file) {
       std::string_view text = line.substr(line.find("comment") + 7);
       if (!text.empty() && (text[0] == ' ' || text[0] == '\t')) text.remove_prefix(1);
       h.comments.emplace_back(text);
+      h.comment_lines.push_back(cur.line_number());
       continue;
     }
     if (key == "obj_info") continue;

@@ -41,9 +41,10 @@ struct Element {
 struct Header {
   Encoding encoding = Encoding::ascii;
   std::vector<Element> elements;
-  std::vector<std::string> comments;  // the text after "comment "
-  std::size_t body_offset = 0;        // first byte after "end_header\n"
-  std::int64_t body_first_line = 0;   // the body's first line number (ascii)
+  std::vector<std::string> comments;        // the text after "comment "
+  std::vector<std::int64_t> comment_lines;  // the header line of each comment
+  std::size_t body_offset = 0;              // first byte after "end_header\n"
+  std::int64_t body_first_line = 0;         // the body's first line number (ascii)
   // Index of the element called `name`, or -1.
   int find(std::string_view name) const;
 };

@@ -7,8 +7,10 @@ execute_process(COMMAND ${EXE} render ${WORK}/cli_bad/truncated.off --out ${WORK
 if(NOT rc EQUAL 3)
   message(FATAL_ERROR "truncated OFF: exit code ${rc}, expected 3; stderr: ${err}")
 endif()
-if(NOT err MATCHES "truncated.off")
-  message(FATAL_ERROR "truncated OFF: the message does not name the file: ${err}")
+# A typed error (the "bad input:" prefix; any other exception says "error:"), the file, the
+# line and what was expected.
+if(NOT err MATCHES "partgrasp: bad input: [^\n]*truncated.off line 2: the counts \\(4 vertices, 2 faces\\) are more than the 26 bytes left can hold \\(wrong counts or truncated file\\)")
+  message(FATAL_ERROR "truncated OFF: the message does not name the file, line and counts: ${err}")
 endif()
 if(EXISTS ${WORK}/cli_bad/out/contact_sheet.png)
   message(FATAL_ERROR "truncated OFF: output was written")

@@ -429,8 +429,9 @@ TEST_F(CloudIoErrors, NegativeAndZeroRadius) {
   CloudReadOptions o;
   o.allow_missing_normals = true;
   o.default_radius = -1.f;
-  EXPECT_ERROR(InvalidInput, read_cloud(test::test_data_dir() / "io" / "mug_labelled.pcd", o),
-               "default_radius is -1");
+  const auto mug = test::test_data_dir() / "io" / "mug_labelled.pcd";
+  EXPECT_ERROR(InvalidInput, read_cloud(mug, o),
+               re(mug) + ": CloudReadOptions::default_radius is -1, expected > 0");
 }
 
 TEST_F(CloudIoErrors, ZeroNormal) {
@@ -491,6 +492,18 @@ TEST_F(CloudIoErrors, BadTokens) {
                "kw\\.pcd line 2: unknown PCD header keyword 'FIELDZ'");
 }
 
+// A malformed label comment in a PLY cloud's header is named by its header line.
+TEST_F(CloudIoErrors, PlyLabelCommentNamesItsLine) {
+  write_text(dir_ / "c.ply",
+             "ply\nformat ascii 1.0\ncomment written by hand\n"
+             "comment partgrasp label 0 255 0 body\nelement vertex 1\nproperty float x\n"
+             "property float y\nproperty float z\nend_header\n0 0 0\n");
+  CloudReadOptions o;
+  o.allow_missing_normals = true;
+  EXPECT_ERROR(ParseError, read_cloud(dir_ / "c.ply", o),
+               "c\\.ply line 4: malformed label comment 'partgrasp label 0 255 0 body'");
+}
+
 TEST_F(CloudIoErrors, LabelOutOfRange) {
   const auto p = pcd("lab.pcd", "0 0 0 0 0 1 0.01 0\n0 0 0 0 0 1 0.01 2\n", 2,
                      "# partgrasp label 0 255 0 0 body\n# partgrasp label 1 0 255 0 handle\n");
@@ -524,6 +537,14 @@ TEST_F(CloudIoErrors, PcdHeaderCountsMustMatchTheFields) {
                exactly(p + " line 5: COUNT has 2 values for 3 fields"));
   p = write("xcount.pcd", "SIZE 4 4 4", "TYPE F F F", "COUNT 3 1 1", "DATA ascii\n0 0 0 0 0\n");
   EXPECT_ERROR(ParseError, read_cloud(p, o), exactly(p + ": field x has COUNT 3, expected 1"));
+  p = write("nosize.pcd", "", "TYPE F F F", "COUNT 1 1 1");
+  EXPECT_ERROR(ParseError, read_cloud(p, o),
+               exactly(p + " line 10: the PCD header has no SIZE line (expected one size per "
+                           "field)"));
+  p = write("notype.pcd", "SIZE 4 4 4", "", "COUNT 1 1 1");
+  EXPECT_ERROR(ParseError, read_cloud(p, o),
+               exactly(p + " line 10: the PCD header has no TYPE line (expected one type per "
+                           "field)"));
   p = write("nodata.pcd", "SIZE 4 4 4", "TYPE F F F", "COUNT 1 1 1", "");
   EXPECT_ERROR(ParseError, read_cloud(p, o),
                exactly(p + " line 9: the PCD header has no DATA line"));

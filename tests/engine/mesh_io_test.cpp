@@ -387,9 +387,8 @@ TEST_F(MeshIoErrors, PlyHeaderErrorsNameTheLine) {
   }
 }
 
-// A malformed or out-of-order "partgrasp label" comment in a PLY header. The PLY reader gives no
-// line (ParseError line 0): the comment is named by its text or index instead. The optional
-// " line N" lets the reader name the line later without breaking the test.
+// A malformed or out-of-order "partgrasp label" comment in a PLY header: named by its header
+// line and its text or index.
 TEST_F(MeshIoErrors, PlyLabelCommentsMustBeWellFormedAndInOrder) {
   const std::string tail =
       "element vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
@@ -400,12 +399,12 @@ TEST_F(MeshIoErrors, PlyLabelCommentsMustBeWellFormedAndInOrder) {
   EXPECT_ERROR(
       ParseError,
       parse_mesh(head + "comment partgrasp label 2 0 255 0 handle\n" + tail, ".ply", "in/l.ply"),
-      re("in/l.ply") + "( line 4)?: " +
+      re("in/l.ply") + " line 4: " +
           re("label comment for index 2, expected index 1 (labels must be listed in order)") + "$");
   EXPECT_ERROR(ParseError,
                parse_mesh("ply\nformat ascii 1.0\ncomment partgrasp label 0 300 0 0 body\n" + tail,
                           ".ply", "in/l.ply"),
-               re("in/l.ply") + "( line 3)?: " +
+               re("in/l.ply") + " line 3: " +
                    re("malformed label comment 'partgrasp label 0 300 0 0 body', expected "
                       "'partgrasp label <index> <r> <g> <b> <name>'") +
                    "$");

@@ -76,7 +76,8 @@ TEST_F(MiniPsb, LoadsModelsWithLabels) {
   EXPECT_EQ(b.face_labels, (std::vector<std::int32_t>{1, 0, 1}));
   EXPECT_EQ(b.vertex_labels, vertex_labels_from_faces(b));
   EXPECT_EQ(b.vertex_labels[4], 1);
-  EXPECT_ERROR(InvalidInput, load_psb_model(index, dir_.path(), "Vase", 1), "unknown category");
+  EXPECT_ERROR(InvalidInput, load_psb_model(index, dir_.path(), "Vase", 1),
+               "PSB: unknown category 'Vase'");
   EXPECT_ERROR(InvalidInput, load_psb_model(index, dir_.path(), "Cup", 7),
                "model 7 is not listed for category Cup");
   EXPECT_ERROR(ParseError, load_psb_model(index, dir_.path(), "Bust", 7),

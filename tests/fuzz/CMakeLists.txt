@@ -34,7 +34,7 @@ target_include_directories(partgrasp_fuzz_readers SYSTEM PRIVATE ${OpenCV_INCLUD
 # OpenCV (the PNG decoder of depth_png) is linked as Debian built it, not instrumented.
 # urdfdom too: the URDF harness covers partgrasp's loader, not urdfdom's own parser.
 target_link_libraries(partgrasp_fuzz_readers PUBLIC Eigen3::Eigen ZLIB::ZLIB ${OpenCV_LIBS}
-                      nlohmann_json::nlohmann_json urdfdom::urdfdom_model)
+                      nlohmann_json::nlohmann_json urdfdom::urdfdom_model PkgConfig::TINYXML)
 target_compile_options(partgrasp_fuzz_readers PUBLIC ${_sanitize} -g -O1
                        PRIVATE -fsanitize=fuzzer-no-link)
 target_link_options(partgrasp_fuzz_readers PUBLIC ${_sanitize})

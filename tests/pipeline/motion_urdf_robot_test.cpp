@@ -112,6 +112,15 @@ TEST(UrdfRobot, MalformedXmlIsAParseErrorNamingTheFile) {
   }
   EXPECT_TRUE(contains(test::error_of<ParseError>([] { parse_robot_urdf("", "empty.urdf"); }),
                        "empty.urdf"));
+  // Where TinyXML knows the place, the line and column.
+  try {
+    parse_robot_urdf("<robot name='x'>\n\n<link name='a' name='b'/>\n</robot>\n", "twice.urdf",
+                     tip_options());
+    FAIL() << "expected ParseError";
+  } catch (const ParseError& e) {
+    EXPECT_EQ(e.line(), 3);
+    EXPECT_TRUE(contains(e.what(), "twice.urdf line 3: column 16: not a valid URDF")) << e.what();
+  }
 }
 
 TEST(UrdfRobot, ElementErrorsNameTheElement) {

@@ -360,7 +360,11 @@ TEST(SceneFile, InvalidScenesAreNotWritten) {
   s.objects[1].parts = {"a", "a"};
   EXPECT_THROW(write_scene_file(s, dir / "bad.json"), InvalidInput);
   EXPECT_TRUE(std::filesystem::is_empty(dir.path()));
-  EXPECT_THROW(read_scene_file(dir / "missing.json"), ParseError);
+  const std::string missing =
+      test::error_of<ParseError>([&] { read_scene_file(dir / "missing.json"); });
+  EXPECT_NE(missing.find((dir / "missing.json").string() + ": cannot open the file for reading"),
+            std::string::npos)
+      << missing;
 }
 
 TEST(SceneMeshes, ObjectMeshesAreTheirSourcesMovedToTheWorld) {
@@ -389,7 +393,13 @@ TEST(SceneMeshes, ObjectMeshesAreTheirSourcesMovedToTheWorld) {
   EXPECT_EQ(box_W.label_set.size(), 6);
   SceneObject renamed = s.objects[1];
   renamed.parts = {"a", "b", "c", "d", "e", "f"};
-  EXPECT_THROW(scene_object_mesh(renamed, dir.path()), InvalidInput);
+  const std::string relabelled =
+      test::error_of<InvalidInput>([&] { scene_object_mesh(renamed, dir.path()); });
+  EXPECT_NE(relabelled.find("object '" + renamed.name + "' ("), std::string::npos) << relabelled;
+  EXPECT_NE(relabelled.find("box.ply): the scene's parts (a, b, c, d, e, f) are not the mesh's "
+                            "labels ("),
+            std::string::npos)
+      << relabelled;
   EXPECT_THROW(scene_object_mesh(s.objects[1], dir / "elsewhere"), ParseError);
 
   const WorldMesh w = scene_world_mesh(s, dir.path());

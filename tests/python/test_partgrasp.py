@@ -278,7 +278,10 @@ def test_segment_with_given_category_and_refinements(builtin_dataset, mug):
         assert result["labels"].shape == (len(mug),)
     with pytest.raises(ValueError):
         partgrasp.segment(builtin_dataset, mug, refine="magic")
-    with pytest.raises(partgrasp.InvalidInput):
+    with pytest.raises(
+        partgrasp.InvalidInput,
+        match=r"category 'chair': the dataset has box, mug, sphere, torus",
+    ):
         partgrasp.segment(builtin_dataset, mug, category="chair")
 
 

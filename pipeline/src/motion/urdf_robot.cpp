@@ -15,6 +15,7 @@
 #include <unordered_map>
 
 #include <console_bridge/console.h>
+#include <tinyxml.h>
 #include <urdf_model/model.h>
 #include <urdf_parser/urdf_parser.h>
 
@@ -379,6 +380,17 @@ RobotModel parse_robot_urdf(std::string_view urdf_text, std::string_view source_
                             const UrdfLoadOptions& options) {
   const std::string source(source_name);
   check_utf8(urdf_text, source);
+  {
+    // Not well-formed XML: say where. urdfdom parses with TinyXML too but drops the row.
+    TiXmlDocument xml;
+    xml.Parse(std::string(urdf_text).c_str());
+    if (xml.Error()) {
+      const int row = std::max(xml.ErrorRow(), 0);  // 0: TinyXML does not know where
+      throw ParseError(source, row,
+                       (row > 0 ? "column " + std::to_string(xml.ErrorCol()) + ": " : "") +
+                           "not a valid URDF (not well-formed XML): " + xml.ErrorDesc());
+    }
+  }
   urdf::ModelInterfaceSharedPtr model;
   std::vector<std::string> errors;
   {
