@@ -69,7 +69,7 @@ struct PipelineOptions {
   bool known_category = false;
   // The task names the category, so a cluster whose categorisation score (eq. (5)) for it is
   // within this fraction of the cluster's best score is taken as a candidate too, after the
-  // clusters that categorise as it outright (docs/pipeline.md, "Choosing the target"). 0 is
+  // clusters that categorise as it outright (docs/plan.md, "Choosing the target"). 0 is
   // the paper's rule: only a cluster whose argmin is the task's category.
   double category_tolerance = 0.05;
   // Grasps and motion. `grasps.max_grasps` = 0 keeps every candidate.
