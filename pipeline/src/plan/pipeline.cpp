@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/engine/file_bytes.hpp"
@@ -284,7 +285,10 @@ PipelineResult Pipeline::plan(Perception perception, const GraspTask& task, Task
       const Categorization cz = categorize(dataset_, views, o.categorize);
       rc.category = dataset_.categories[cz.category].name;
       const std::int64_t best = cz.scores[cz.category], own = cz.scores[category];
-      rc.task_score_ratio = best > 0 ? double(own) / double(best) : own == 0 ? 1.0 : 0.0;
+      // A best score of 0 (an exact match of another category's image set) leaves no room.
+      rc.task_score_ratio = best > 0   ? double(own) / double(best)
+                            : own == 0 ? 1.0
+                                       : std::numeric_limits<double>::infinity();
       if (cz.category != category && !(rc.task_score_ratio <= 1 + o.category_tolerance)) c = -1;
       report(PipelineStage::categorize, "cluster_" + std::to_string(i) + ": " + rc.category +
                                             (c == category && cz.category != category

@@ -99,7 +99,8 @@ struct RecognizedCluster {
   int cluster = -1;      // index into Perception::objects
   std::string category;  // "" when not categorised (known_category: the task's)
   // The cluster's score for the task's category over its best score (1: it categorises as
-  // the task's category; 0 when not categorised).
+  // the task's category; infinite when its best score is 0 and that one is not; 0 when not
+  // categorised). plan.json writes an infinite ratio as null.
   double task_score_ratio = 0;
   SurfelCloud cloud;  // T_i with the segmentation's labels when segmented
   bool segmented = false;
