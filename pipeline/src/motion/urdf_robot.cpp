@@ -380,29 +380,30 @@ RobotModel parse_robot_urdf(std::string_view urdf_text, std::string_view source_
                             const UrdfLoadOptions& options) {
   const std::string source(source_name);
   check_utf8(urdf_text, source);
-  {
-    // Not well-formed XML: say where. urdfdom parses with TinyXML too but drops the row.
-    TiXmlDocument xml;
-    xml.Parse(std::string(urdf_text).c_str());
-    if (xml.Error()) {
-      const int row = std::max(xml.ErrorRow(), 0);  // 0: TinyXML does not know where
-      throw ParseError(source, row,
-                       (row > 0 ? "column " + std::to_string(xml.ErrorCol()) + ": " : "") +
-                           "not a valid URDF (not well-formed XML): " + xml.ErrorDesc());
-    }
-  }
+  const std::string text(urdf_text);
   urdf::ModelInterfaceSharedPtr model;
   std::vector<std::string> errors;
   {
     ScopedConsoleCapture capture;
     try {
-      model = urdf::parseURDF(std::string(urdf_text));
+      model = urdf::parseURDF(text);
     } catch (const std::exception& e) {
       errors.push_back(e.what());
     }
     errors.insert(errors.end(), capture.errors().begin(), capture.errors().end());
   }
   if (!model) {
+    // Not well-formed XML: say where. urdfdom parses with TinyXML but drops the position, so a
+    // refused file is parsed once more with TinyXML alone (only then: a good file is parsed
+    // once).
+    TiXmlDocument xml;
+    xml.Parse(text.c_str());
+    if (xml.Error()) {
+      const int row = std::max(xml.ErrorRow(), 0);  // 0: TinyXML does not know where
+      throw ParseError(source, row,
+                       (row > 0 ? "column " + std::to_string(xml.ErrorCol()) + ": " : "") +
+                           "not a valid URDF (not well-formed XML): " + xml.ErrorDesc());
+    }
     // urdfdom refuses a revolute or prismatic joint without <limit> itself; say so as the
     // invalid value it is, naming the joint.
     static const std::regex kNoLimit(
