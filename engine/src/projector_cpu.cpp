@@ -137,9 +137,9 @@ inline int floor_to_int(float x) {
   }
 }
 
-// Conservative far bounds of 8x8 pixel tiles of one band, for skipping surfels hidden behind
-// what is already drawn. A tile's bound is +inf while any of its pixels is empty; once full it
-// is the exact largest depth, recomputed lazily after writes.
+// Conservative far bounds of 4x4 pixel tiles of one band, for skipping surfels hidden behind
+// what is already drawn. A tile's bound is its largest depth, so +inf while any of its pixels
+// is empty (depth +inf), recomputed lazily after writes.
 class TileBounds {
  public:
   static constexpr int kTile = 4;  // a multiple of 4 (the SSE scan)
@@ -151,13 +151,7 @@ class TileBounds {
     const std::size_t n = std::size_t(cols_) * rows_;
     far_.assign(n, std::numeric_limits<float>::infinity());
     dirty_.assign(n, 0);
-    empty_.resize(n);
-    for (int ty = 0; ty < rows_; ++ty)
-      for (int tx = 0; tx < cols_; ++tx)
-        empty_[ty * cols_ + tx] =
-            std::min(kTile, width - tx * kTile) * std::min(kTile, row1 - row0 - ty * kTile);
   }
-  void filled(int col, int row) { --empty_[tile(col, row)]; }
   // The pixels of the rectangle may have changed: their tiles' bounds are stale.
   void touched(int c_lo, int c_hi, int r_lo, int r_hi) {
     for (int ty = (r_lo - row0_) / kTile; ty <= (r_hi - row0_) / kTile; ++ty)
@@ -169,7 +163,6 @@ class TileBounds {
     for (int ty = (r_lo - row0_) / kTile; ty <= (r_hi - row0_) / kTile; ++ty) {
       for (int tx = c_lo / kTile; tx <= c_hi / kTile; ++tx) {
         const int t = ty * cols_ + tx;
-        if (empty_[t] > 0) return false;
         // Writes only bring depths nearer, so a stale bound is still an upper bound: rescan
         // the tile only when the stale bound is not enough.
         if (far_[t] < z) continue;
@@ -182,9 +175,6 @@ class TileBounds {
   }
 
  private:
-  int tile(int col, int row) const {
-    return int(unsigned(row - row0_) / kTile) * cols_ + int(unsigned(col) / kTile);
-  }
   float tile_max(int tx, int ty, const float* depth) const {
     float m = 0.f;
     const int r_end = std::min(row1_, row0_ + (ty + 1) * kTile);
@@ -208,7 +198,6 @@ class TileBounds {
   int width_ = 0, row0_ = 0, row1_ = 0, cols_ = 0, rows_ = 0;
   std::vector<float> far_;
   std::vector<std::uint8_t> dirty_;
-  std::vector<int> empty_;
 };
 
 // Per-thread scratch for one view: the cloud in the camera frame and each surfel's footprint
@@ -290,11 +279,13 @@ inline bool splat_pixel(const RowSplat& s, float lx, float& depth, std::int32_t 
 }
 
 #if defined(__SSE2__)
-// Four neighbouring pixels at once, lanes past `valid` left untouched: the same float
-// operations as splat_pixel in the same order, so both paths give identical images.
-// Returns the hit lanes as bits.
-inline int splat_pixels4(const RowSplat& s, const float* lx_p, float* depth,
-                         const std::int32_t* visible, int valid, bool in_row) {
+// Four neighbouring pixels at once, lanes past `valid` left as they are: the same float
+// operations as splat_pixel in the same order, so both paths give identical images. A hit
+// lane takes the surfel's depth and index; the stores are blends, so there is no branch on
+// the outcome. Lanes past `valid` are read and written back unchanged when they lie within the
+// row (`in_row`); at the image's right edge the lanes are stored one by one.
+inline void splat_pixels4(const RowSplat& s, const float* lx_p, float* depth, std::int32_t* visible,
+                          int valid, bool in_row) {
   const __m128 lx = _mm_loadu_ps(lx_p);
   const __m128 ln = _mm_add_ps(_mm_mul_ps(lx, _mm_set1_ps(s.nx)), _mm_set1_ps(s.ln_row));
   const __m128 t = _mm_div_ps(_mm_set1_ps(s.pn), ln);
@@ -306,8 +297,6 @@ inline int splat_pixels4(const RowSplat& s, const float* lx_p, float* depth,
   const __m128 graze_rhs = _mm_mul_ps(
       _mm_set1_ps(s.min_cos2),
       _mm_mul_ps(_mm_add_ps(_mm_mul_ps(lx, lx), _mm_set1_ps(s.ly2_1)), _mm_set1_ps(s.n2)));
-  // Lanes past `valid` are read (and never written) when they lie within the row, `in_row`;
-  // at the image's right edge they are filled in one by one.
   __m128 old;
   __m128i vis;
   if (in_row) {
@@ -321,21 +310,30 @@ inline int splat_pixels4(const RowSplat& s, const float* lx_p, float* depth,
     old = _mm_load_ps(old_a);
     vis = _mm_load_si128(reinterpret_cast<const __m128i*>(vis_a));
   }
+  const __m128i id = _mm_set1_epi32(s.id);
   __m128 hit = _mm_cmpge_ps(_mm_mul_ps(ln, ln), graze_rhs);
   hit = _mm_and_ps(hit, _mm_cmpgt_ps(t, _mm_setzero_ps()));
   hit = _mm_and_ps(hit, _mm_cmple_ps(d2, _mm_set1_ps(s.r2)));
   const __m128 nearer = _mm_cmplt_ps(t, _mm_mul_ps(old, _mm_set1_ps(kDepthKeep)));
   const __m128 tie = _mm_and_ps(_mm_cmple_ps(t, _mm_mul_ps(old, _mm_set1_ps(kDepthNear))),
-                                _mm_castsi128_ps(_mm_cmplt_epi32(_mm_set1_epi32(s.id), vis)));
+                                _mm_castsi128_ps(_mm_cmplt_epi32(id, vis)));
   hit = _mm_and_ps(hit, _mm_or_ps(nearer, tie));
-  const int bits = _mm_movemask_ps(hit) & ((1 << valid) - 1);
-  if (bits != 0) {
-    alignas(16) float t_a[4];
-    _mm_store_ps(t_a, t);
-    for (int b = bits; b != 0; b &= b - 1)
-      depth[__builtin_ctz(unsigned(b))] = t_a[__builtin_ctz(unsigned(b))];
+  // Only the first `valid` lanes may change.
+  const __m128i lane = _mm_set_epi32(3, 2, 1, 0);
+  hit = _mm_and_ps(hit, _mm_castsi128_ps(_mm_cmplt_epi32(lane, _mm_set1_epi32(valid))));
+  const __m128 new_depth = _mm_or_ps(_mm_and_ps(hit, t), _mm_andnot_ps(hit, old));
+  const __m128i hit_i = _mm_castps_si128(hit);
+  const __m128i new_vis = _mm_or_si128(_mm_and_si128(hit_i, id), _mm_andnot_si128(hit_i, vis));
+  if (in_row) {
+    _mm_storeu_ps(depth, new_depth);
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(visible), new_vis);
+  } else {
+    alignas(16) float d_a[4];
+    alignas(16) std::int32_t v_a[4];
+    _mm_store_ps(d_a, new_depth);
+    _mm_store_si128(reinterpret_cast<__m128i*>(v_a), new_vis);
+    for (int k = 0; k < valid; ++k) depth[k] = d_a[k], visible[k] = v_a[k];
   }
-  return bits;
 }
 #endif
 
@@ -371,7 +369,6 @@ class CpuProjector final : public Projector {
       for (int task = r.begin(); task != r.end(); ++task) {
         const int v = task / bands, b = task % bands;
         const int row0 = h * b / bands, row1 = h * (b + 1) / bands;
-        out.clear_rows(v, row0, row1);
         vs.prepare(soa, cameras[v], options);
         splat_view(soa, vs, cameras[v].K, out, v, row0, row1);
       }
@@ -388,6 +385,9 @@ class CpuProjector final : public Projector {
     float* depth = out.depth.data() + base;
     std::int16_t* label = out.label.empty() ? nullptr : out.label.data() + base;
     const float inv_fy = 1.f / K.fy;
+    const std::size_t band_begin = std::size_t(row0) * w, band_end = std::size_t(row1) * w;
+    std::fill(depth + band_begin, depth + band_end, std::numeric_limits<float>::infinity());
+    std::fill(index + band_begin, index + band_end, ImageBatch::kEmptyIndex);
 
     f.order_front_to_back();
     TileBounds& tiles = f.tiles;
@@ -411,7 +411,6 @@ class CpuProjector final : public Projector {
       rs.r2 = r * r;
       rs.min_cos2 = kMinRayCos * kMinRayCos;
       rs.id = static_cast<std::int32_t>(j);
-      const std::int16_t lab = s.label.empty() ? std::int16_t(-1) : s.label[j];
       for (int row = r_lo; row <= r_hi; ++row) {
         rs.ly = (row + 0.5f - K.cy) * inv_fy;
         rs.ln_row = rs.ly * ny + nz;
@@ -419,25 +418,25 @@ class CpuProjector final : public Projector {
         const std::size_t row_base = std::size_t(row) * w;
         float* drow = depth + row_base;
         std::int32_t* irow = index + row_base;
-        auto mark = [&](int col) {
-          if (!mask[row_base + col]) tiles.filled(col, row);
-          irow[col] = rs.id;
-          mask[row_base + col] = 1;
-          if (label) label[row_base + col] = lab;
-        };
 #if defined(__SSE2__)
-        for (int col = c_lo; col <= c_hi; col += 4) {
-          const int valid = std::min(4, c_hi - col + 1);
-          const int bits =
-              splat_pixels4(rs, f.lx.data() + col, drow + col, irow + col, valid, col + 4 <= w);
-          for (int b = bits; b != 0; b &= b - 1) mark(col + __builtin_ctz(unsigned(b)));
-        }
+        for (int col = c_lo; col <= c_hi; col += 4)
+          splat_pixels4(rs, f.lx.data() + col, drow + col, irow + col, std::min(4, c_hi - col + 1),
+                        col + 4 <= w);
 #else
         for (int col = c_lo; col <= c_hi; ++col)
-          if (splat_pixel(rs, f.lx[col], drow[col], irow[col])) mark(col);
+          if (splat_pixel(rs, f.lx[col], drow[col], irow[col])) irow[col] = rs.id;
 #endif
       }
       tiles.touched(c_lo, c_hi, r_lo, r_hi);
+    }
+
+    // The mask and the label image follow from the index image: writing them once here keeps
+    // the pixel test free of per-hit stores.
+    for (std::size_t p = band_begin; p < band_end; ++p) mask[p] = index[p] >= 0;
+    if (label) {
+      const bool labelled = !s.label.empty();
+      for (std::size_t p = band_begin; p < band_end; ++p)
+        label[p] = index[p] >= 0 && labelled ? s.label[index[p]] : ImageBatch::kNoLabel;
     }
   }
 };
