@@ -43,7 +43,7 @@ constexpr float kMinRayCos = 0.05f;
 // The cloud as separate planes, made once per project() call.
 struct SoaCloud {
   std::vector<float> x, y, z, nx, ny, nz, r;
-  std::vector<std::int16_t> label;
+  std::vector<std::int16_t> label_by_id;  // label of surfel j at j + 1; [0] = kNoLabel
   SoaCloud(const SurfelCloud& c, float radius_scale) {
     const std::size_t n = c.size();
     for (auto* v : {&x, &y, &z, &nx, &ny, &nz, &r}) v->resize(n);
@@ -52,7 +52,11 @@ struct SoaCloud {
       nx[j] = c.normals[3 * j], ny[j] = c.normals[3 * j + 1], nz[j] = c.normals[3 * j + 2];
       r[j] = c.radii[j] * radius_scale;
     }
-    if (c.has_labels()) label.assign(c.labels.begin(), c.labels.end());
+    if (c.has_labels()) {
+      label_by_id.resize(n + 1);
+      label_by_id[0] = ImageBatch::kNoLabel;
+      for (std::size_t j = 0; j < n; ++j) label_by_id[j + 1] = std::int16_t(c.labels[j]);
+    }
   }
 };
 
@@ -200,33 +204,53 @@ class TileBounds {
   std::vector<std::uint8_t> dirty_;
 };
 
-// Per-thread scratch for one view: the cloud in the camera frame and each surfel's footprint
-// (c_lo > c_hi marks a culled surfel).
+// What the pixel loop needs of one surfel, packed into one record so that the loop, which runs
+// in depth order, reads memory in sequence rather than gathering from a dozen planes.
+constexpr int kMaxImageSide = 32767;
+struct Splat {
+  std::int16_t c_lo, c_hi, r_lo, r_hi;  // pixel footprint, clamped to the image
+  float z_near;                         // no point of the disc is nearer (z_min)
+  float px, py, pz, nx, ny, nz, r;      // centre and normal in the camera frame, radius
+  std::int32_t id;
+};
+
+// Per-thread scratch for one view: the cloud in the camera frame, each surfel's footprint
+// (c_lo > c_hi marks a culled surfel) and the drawn surfels as records in depth order.
 struct ViewScratch {
   std::vector<float> x, y, z, nx, ny, nz, z_min, lx;
   std::vector<std::int32_t> c_lo, c_hi, r_lo, r_hi;  // pixel footprint; c_lo > c_hi: culled
-  std::vector<std::uint32_t> order, bucket_start;
+  std::vector<std::uint32_t> bucket_start;
+  std::vector<Splat> splats;
   TileBounds tiles;
 
-  // The unculled surfels, nearest first by z_min in 1024 depth buckets (a counting sort: O(N)).
-  // The order only makes tile skipping effective; the images do not depend on it.
-  void order_front_to_back() {
+  bool drawn(std::size_t j) const { return (c_lo[j] <= c_hi[j]) & (r_lo[j] <= r_hi[j]); }
+
+  // The surfels with a footprint, nearest first by z_min in 1024 depth buckets (a counting
+  // sort: O(N)). The order only makes tile skipping effective; the images do not depend on it.
+  void order_front_to_back(const SoaCloud& s) {
     constexpr int kBuckets = 1024;
     const std::size_t n = z.size();
     float lo = std::numeric_limits<float>::infinity(), hi = -lo;
     for (std::size_t j = 0; j < n; ++j)
-      if (c_lo[j] <= c_hi[j]) lo = std::min(lo, z_min[j]), hi = std::max(hi, z_min[j]);
-    order.clear();
+      if (drawn(j)) lo = std::min(lo, z_min[j]), hi = std::max(hi, z_min[j]);
+    splats.clear();
     if (!(lo <= hi)) return;
     const float scale = hi > lo ? (kBuckets - 1) / (hi - lo) : 0.f;
     bucket_start.assign(kBuckets + 1, 0);
     for (std::size_t j = 0; j < n; ++j)
-      if (c_lo[j] <= c_hi[j]) ++bucket_start[1 + int((z_min[j] - lo) * scale)];
+      if (drawn(j)) ++bucket_start[1 + int((z_min[j] - lo) * scale)];
     for (int b = 0; b < kBuckets; ++b) bucket_start[b + 1] += bucket_start[b];
-    order.resize(bucket_start[kBuckets]);
-    for (std::size_t j = 0; j < n; ++j)
-      if (c_lo[j] <= c_hi[j])
-        order[bucket_start[int((z_min[j] - lo) * scale)]++] = std::uint32_t(j);
+    splats.resize(bucket_start[kBuckets]);
+    for (std::size_t j = 0; j < n; ++j) {
+      if (!drawn(j)) continue;
+      Splat& sp = splats[bucket_start[int((z_min[j] - lo) * scale)]++];
+      sp.c_lo = std::int16_t(c_lo[j]), sp.c_hi = std::int16_t(c_hi[j]);
+      sp.r_lo = std::int16_t(r_lo[j]), sp.r_hi = std::int16_t(r_hi[j]);
+      sp.z_near = z_min[j];
+      sp.px = x[j], sp.py = y[j], sp.pz = z[j], sp.nx = nx[j], sp.ny = ny[j], sp.nz = nz[j];
+      sp.r = s.r[j];
+      sp.id = std::int32_t(j);
+    }
   }
 
   void prepare(const SoaCloud& s, const Camera& cam, const ProjectOptions& opt) {
@@ -357,6 +381,11 @@ class CpuProjector final : public Projector {
       out.reset(V, w, h, cloud.has_labels());
       return;
     }
+    // Footprints are stored as 16-bit pixel coordinates (Splat).
+    if (w > kMaxImageSide || h > kMaxImageSide)
+      throw InvalidInput("camera 0: image size " + std::to_string(w) + "x" + std::to_string(h) +
+                         ", the cpu backend takes at most " + std::to_string(kMaxImageSide) +
+                         " pixels a side");
     out.resize_uncleared(V, w, h, cloud.has_labels());  // each task clears its own rows
 
     const SoaCloud soa(cloud, options.radius_scale);
@@ -389,28 +418,32 @@ class CpuProjector final : public Projector {
     std::fill(depth + band_begin, depth + band_end, std::numeric_limits<float>::infinity());
     std::fill(index + band_begin, index + band_end, ImageBatch::kEmptyIndex);
 
-    f.order_front_to_back();
+    f.order_front_to_back(s);
     TileBounds& tiles = f.tiles;
     tiles.reset(w, row0, row1);
+    // The drawn pixels' bounding box: the final pass need not look outside it.
+    int box_c0 = w, box_c1 = -1, box_r0 = row1, box_r1 = row0 - 1;
 
-    for (const std::uint32_t j : f.order) {
-      const int c_lo = f.c_lo[j], c_hi = f.c_hi[j];
-      const int r_lo = std::max(row0, f.r_lo[j]), r_hi = std::min(row1 - 1, f.r_hi[j]);
-      if (c_lo > c_hi || r_lo > r_hi) continue;
+    for (const Splat& sp : f.splats) {
+      const int c_lo = sp.c_lo, c_hi = sp.c_hi;
+      const int r_lo = std::max(row0, int(sp.r_lo)), r_hi = std::min(row1 - 1, int(sp.r_hi));
+      if (r_lo > r_hi) continue;
       // Hidden behind what is drawn already (no disc point can be as near): skip the pixels.
-      if (tiles.all_nearer_than(f.z_min[j] * (1.f / kDepthNear), c_lo, c_hi, r_lo, r_hi, depth))
+      if (tiles.all_nearer_than(sp.z_near * (1.f / kDepthNear), c_lo, c_hi, r_lo, r_hi, depth))
         continue;
+      box_c0 = std::min(box_c0, c_lo), box_c1 = std::max(box_c1, c_hi);
+      box_r0 = std::min(box_r0, r_lo), box_r1 = std::max(box_r1, r_hi);
 
-      const float px = f.x[j], py = f.y[j], pz = f.z[j];
-      const float nx = f.nx[j], ny = f.ny[j], nz = f.nz[j];
-      const float r = s.r[j];
+      const float px = sp.px, py = sp.py, pz = sp.pz;
+      const float nx = sp.nx, ny = sp.ny, nz = sp.nz;
+      const float r = sp.r;
       RowSplat rs;
       rs.nx = nx, rs.px = px, rs.py = py, rs.pz = pz;
       rs.pn = px * nx + py * ny + pz * nz;
       rs.n2 = nx * nx + ny * ny + nz * nz;
       rs.r2 = r * r;
       rs.min_cos2 = kMinRayCos * kMinRayCos;
-      rs.id = static_cast<std::int32_t>(j);
+      rs.id = sp.id;
       for (int row = r_lo; row <= r_hi; ++row) {
         rs.ly = (row + 0.5f - K.cy) * inv_fy;
         rs.ln_row = rs.ly * ny + nz;
@@ -432,11 +465,15 @@ class CpuProjector final : public Projector {
 
     // The mask and the label image follow from the index image: writing them once here keeps
     // the pixel test free of per-hit stores.
-    for (std::size_t p = band_begin; p < band_end; ++p) mask[p] = index[p] >= 0;
-    if (label) {
-      const bool labelled = !s.label.empty();
-      for (std::size_t p = band_begin; p < band_end; ++p)
-        label[p] = index[p] >= 0 && labelled ? s.label[index[p]] : ImageBatch::kNoLabel;
+    std::fill(mask + band_begin, mask + band_end, std::uint8_t(0));
+    if (label) std::fill(label + band_begin, label + band_end, ImageBatch::kNoLabel);
+    for (int row = box_r0; row <= box_r1; ++row) {
+      const std::size_t row_base = std::size_t(row) * w;
+      for (int col = box_c0; col <= box_c1; ++col)
+        mask[row_base + col] = index[row_base + col] >= 0;
+      if (label)
+        for (int col = box_c0; col <= box_c1; ++col)
+          label[row_base + col] = s.label_by_id[std::size_t(index[row_base + col] + 1)];
     }
   }
 };
