@@ -2,17 +2,21 @@
 // when there are fewer views than threads, over horizontal bands of each view.
 //
 // A pixel shows the nearest covering surfel; surfels within a relative 1e-5 of each other in
-// depth (kDepthTieTolerance) count as tied and the lower index wins. The rule does not depend on
-// drawing order, and the order is a function of the data alone, so images are identical on any
-// thread count.
+// depth (kDepthTieTolerance) count as tied and the lower index wins. Ties are not transitive, so
+// where three or more surfels lie within the tolerance of each other the drawing order can
+// matter; the order is a function of the data alone, so images are identical on any thread
+// count.
 //
 // Speed: the cloud is copied once into SoA planes; each view transforms all surfels and computes
 // their footprints in plain loops the compiler vectorises; a footprint is the spec's square
 // clipped to a conservative bound of the disc's perspective image, so pixels the disc cannot
-// cover are rarely visited; the pixel test runs four pixels at a time (SSE2, the x86-64
-// baseline) with a scalar path that performs the same float operations in the same order;
-// surfels are drawn nearest first, and one whose nearest possible depth lies behind every pixel
-// of its footprint (8x8 tile far bounds) is skipped, which drops most of an object's back side.
+// cover are rarely visited. The surfels with a footprint are then packed into records in depth
+// order (a counting sort), so the pixel loop reads memory in sequence. The pixel test runs four
+// pixels at a time (SSE2, the x86-64 baseline) with blended stores of depth and index, no branch
+// on the outcome, and a scalar path that performs the same float operations in the same order;
+// the mask and label images are derived from the index image once per view. Surfels are drawn
+// nearest first, and one whose nearest possible depth lies behind every pixel of its footprint
+// (4x4 tile far bounds) is skipped, which drops most of an object's back side.
 #include <algorithm>
 #include <cmath>
 #include <limits>
