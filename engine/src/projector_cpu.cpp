@@ -16,7 +16,8 @@
 // on the outcome, and a scalar path that performs the same float operations in the same order;
 // the mask and label images are derived from the index image once per view. Surfels are drawn
 // nearest first, and one whose nearest possible depth lies behind every pixel of its footprint
-// (4x4 tile far bounds) is skipped, which drops most of an object's back side.
+// (the footprint's current depths, four at a time) is skipped, which drops most of an object's
+// back side before any pixel test.
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -145,69 +146,6 @@ inline int floor_to_int(float x) {
   }
 }
 
-// Conservative far bounds of 4x4 pixel tiles of one band, for skipping surfels hidden behind
-// what is already drawn. A tile's bound is its largest depth, so +inf while any of its pixels
-// is empty (depth +inf), recomputed lazily after writes.
-class TileBounds {
- public:
-  static constexpr int kTile = 4;  // a multiple of 4 (the SSE scan)
-
-  void reset(int width, int row0, int row1) {
-    width_ = width, row0_ = row0, row1_ = row1;
-    cols_ = (width + kTile - 1) / kTile;
-    rows_ = (row1 - row0 + kTile - 1) / kTile;
-    const std::size_t n = std::size_t(cols_) * rows_;
-    far_.assign(n, std::numeric_limits<float>::infinity());
-    dirty_.assign(n, 0);
-  }
-  // The pixels of the rectangle may have changed: their tiles' bounds are stale.
-  void touched(int c_lo, int c_hi, int r_lo, int r_hi) {
-    for (int ty = (r_lo - row0_) / kTile; ty <= (r_hi - row0_) / kTile; ++ty)
-      for (int tx = c_lo / kTile; tx <= c_hi / kTile; ++tx) dirty_[ty * cols_ + tx] = 1;
-  }
-
-  // True when every pixel of the rectangle holds a depth below `z`.
-  bool all_nearer_than(float z, int c_lo, int c_hi, int r_lo, int r_hi, const float* depth) {
-    for (int ty = (r_lo - row0_) / kTile; ty <= (r_hi - row0_) / kTile; ++ty) {
-      for (int tx = c_lo / kTile; tx <= c_hi / kTile; ++tx) {
-        const int t = ty * cols_ + tx;
-        // Writes only bring depths nearer, so a stale bound is still an upper bound: rescan
-        // the tile only when the stale bound is not enough.
-        if (far_[t] < z) continue;
-        if (!dirty_[t]) return false;
-        far_[t] = tile_max(tx, ty, depth), dirty_[t] = 0;
-        if (!(far_[t] < z)) return false;
-      }
-    }
-    return true;
-  }
-
- private:
-  float tile_max(int tx, int ty, const float* depth) const {
-    float m = 0.f;
-    const int r_end = std::min(row1_, row0_ + (ty + 1) * kTile);
-    const int c0 = tx * kTile, c_end = std::min(width_, c0 + kTile);
-#if defined(__SSE2__)
-    if (c_end - c0 == kTile) {
-      __m128 m4 = _mm_setzero_ps();
-      for (int r = row0_ + ty * kTile; r < r_end; ++r) {
-        const float* row = depth + std::size_t(r) * width_ + c0;
-        for (int c = 0; c < kTile; c += 4) m4 = _mm_max_ps(m4, _mm_loadu_ps(row + c));
-      }
-      alignas(16) float v[4];
-      _mm_store_ps(v, m4);
-      return std::max(std::max(v[0], v[1]), std::max(v[2], v[3]));
-    }
-#endif
-    for (int r = row0_ + ty * kTile; r < r_end; ++r)
-      for (int c = c0; c < c_end; ++c) m = std::max(m, depth[std::size_t(r) * width_ + c]);
-    return m;
-  }
-  int width_ = 0, row0_ = 0, row1_ = 0, cols_ = 0, rows_ = 0;
-  std::vector<float> far_;
-  std::vector<std::uint8_t> dirty_;
-};
-
 // What the pixel loop needs of one surfel, packed into one record so that the loop, which runs
 // in depth order, reads memory in sequence rather than gathering from a dozen planes.
 constexpr int kMaxImageSide = 32767;
@@ -225,12 +163,12 @@ struct ViewScratch {
   std::vector<std::int32_t> c_lo, c_hi, r_lo, r_hi;  // pixel footprint; c_lo > c_hi: culled
   std::vector<std::uint32_t> bucket_start;
   std::vector<Splat> splats;
-  TileBounds tiles;
 
   bool drawn(std::size_t j) const { return (c_lo[j] <= c_hi[j]) & (r_lo[j] <= r_hi[j]); }
 
   // The surfels with a footprint, nearest first by z_min in 1024 depth buckets (a counting
-  // sort: O(N)). The order only makes tile skipping effective; the images do not depend on it.
+  // sort: O(N)). The order makes the skipping of hidden surfels effective; the images depend on
+  // it only through chains of ties (above).
   void order_front_to_back(const SoaCloud& s) {
     constexpr int kBuckets = 1024;
     const std::size_t n = z.size();
@@ -283,6 +221,28 @@ struct ViewScratch {
     for (int col = 0; col < cam.K.width + 3; ++col) lx[col] = (col + 0.5f - cx) / fx;
   }
 };
+
+// True when every pixel of the footprint already holds a depth below `z`: a surfel none of
+// whose points is nearer than z cannot win any of them. Four pixels of a row at a time (lanes
+// past the footprint but within the row only make the test stricter).
+inline bool footprint_nearer_than(float z, int c_lo, int c_hi, int r_lo, int r_hi,
+                                  const float* depth, int w) {
+#if defined(__SSE2__)
+  __m128 m = _mm_setzero_ps();
+  for (int row = r_lo; row <= r_hi; ++row) {
+    const float* d = depth + std::size_t(row) * w;
+    int col = c_lo;
+    for (; col <= c_hi && col + 4 <= w; col += 4) m = _mm_max_ps(m, _mm_loadu_ps(d + col));
+    for (; col <= c_hi; ++col) m = _mm_max_ss(m, _mm_load_ss(d + col));
+  }
+  return _mm_movemask_ps(_mm_cmplt_ps(m, _mm_set1_ps(z))) == 0xF;
+#else
+  for (int row = r_lo; row <= r_hi; ++row)
+    for (int col = c_lo; col <= c_hi; ++col)
+      if (!(depth[std::size_t(row) * w + col] < z)) return false;
+  return true;
+#endif
+}
 
 // The per-surfel, per-row constants of the pixel test (spec §1.5 steps 3-4).
 struct RowSplat {
@@ -423,8 +383,6 @@ class CpuProjector final : public Projector {
     std::fill(index + band_begin, index + band_end, ImageBatch::kEmptyIndex);
 
     f.order_front_to_back(s);
-    TileBounds& tiles = f.tiles;
-    tiles.reset(w, row0, row1);
     // The drawn pixels' bounding box: the final pass need not look outside it.
     int box_c0 = w, box_c1 = -1, box_r0 = row1, box_r1 = row0 - 1;
 
@@ -433,7 +391,7 @@ class CpuProjector final : public Projector {
       const int r_lo = std::max(row0, int(sp.r_lo)), r_hi = std::min(row1 - 1, int(sp.r_hi));
       if (r_lo > r_hi) continue;
       // Hidden behind what is drawn already (no disc point can be as near): skip the pixels.
-      if (tiles.all_nearer_than(sp.z_near * (1.f / kDepthNear), c_lo, c_hi, r_lo, r_hi, depth))
+      if (footprint_nearer_than(sp.z_near * (1.f / kDepthNear), c_lo, c_hi, r_lo, r_hi, depth, w))
         continue;
       box_c0 = std::min(box_c0, c_lo), box_c1 = std::max(box_c1, c_hi);
       box_r0 = std::min(box_r0, r_lo), box_r1 = std::max(box_r1, r_hi);
@@ -464,7 +422,6 @@ class CpuProjector final : public Projector {
           if (splat_pixel(rs, f.lx[col], drow[col], irow[col])) irow[col] = rs.id;
 #endif
       }
-      tiles.touched(c_lo, c_hi, r_lo, r_hi);
     }
 
     // The mask and the label image follow from the index image: writing them once here keeps
