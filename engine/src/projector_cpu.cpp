@@ -152,8 +152,7 @@ constexpr int kMaxImageSide = 32767;
 struct Splat {
   std::int16_t c_lo, c_hi, r_lo, r_hi;  // pixel footprint, clamped to the image
   float z_near;                         // no point of the disc is nearer (z_min)
-  float px, py, pz, nx, ny, nz, r;      // centre and normal in the camera frame, radius
-  std::int32_t id;
+  std::uint32_t j;                      // the surfel
 };
 
 // Per-thread scratch for one view: the cloud in the camera frame, each surfel's footprint
@@ -169,7 +168,7 @@ struct ViewScratch {
   // The surfels with a footprint, nearest first by z_min in 1024 depth buckets (a counting
   // sort: O(N)). The order makes the skipping of hidden surfels effective; the images depend on
   // it only through chains of ties (above).
-  void order_front_to_back(const SoaCloud& s) {
+  void order_front_to_back() {
     constexpr int kBuckets = 1024;
     const std::size_t n = z.size();
     float lo = std::numeric_limits<float>::infinity(), hi = -lo;
@@ -189,9 +188,7 @@ struct ViewScratch {
       sp.c_lo = std::int16_t(c_lo[j]), sp.c_hi = std::int16_t(c_hi[j]);
       sp.r_lo = std::int16_t(r_lo[j]), sp.r_hi = std::int16_t(r_hi[j]);
       sp.z_near = z_min[j];
-      sp.px = x[j], sp.py = y[j], sp.pz = z[j], sp.nx = nx[j], sp.ny = ny[j], sp.nz = nz[j];
-      sp.r = s.r[j];
-      sp.id = std::int32_t(j);
+      sp.j = std::uint32_t(j);
     }
   }
 
@@ -382,7 +379,7 @@ class CpuProjector final : public Projector {
     std::fill(depth + band_begin, depth + band_end, std::numeric_limits<float>::infinity());
     std::fill(index + band_begin, index + band_end, ImageBatch::kEmptyIndex);
 
-    f.order_front_to_back(s);
+    f.order_front_to_back();
     // The drawn pixels' bounding box: the final pass need not look outside it.
     int box_c0 = w, box_c1 = -1, box_r0 = row1, box_r1 = row0 - 1;
 
@@ -396,16 +393,17 @@ class CpuProjector final : public Projector {
       box_c0 = std::min(box_c0, c_lo), box_c1 = std::max(box_c1, c_hi);
       box_r0 = std::min(box_r0, r_lo), box_r1 = std::max(box_r1, r_hi);
 
-      const float px = sp.px, py = sp.py, pz = sp.pz;
-      const float nx = sp.nx, ny = sp.ny, nz = sp.nz;
-      const float r = sp.r;
+      const std::uint32_t j = sp.j;
+      const float px = f.x[j], py = f.y[j], pz = f.z[j];
+      const float nx = f.nx[j], ny = f.ny[j], nz = f.nz[j];
+      const float r = s.r[j];
       RowSplat rs;
       rs.nx = nx, rs.px = px, rs.py = py, rs.pz = pz;
       rs.pn = px * nx + py * ny + pz * nz;
       rs.n2 = nx * nx + ny * ny + nz * nz;
       rs.r2 = r * r;
       rs.min_cos2 = kMinRayCos * kMinRayCos;
-      rs.id = sp.id;
+      rs.id = std::int32_t(j);
       for (int row = r_lo; row <= r_hi; ++row) {
         rs.ly = (row + 0.5f - K.cy) * inv_fy;
         rs.ln_row = rs.ly * ny + nz;
