@@ -44,6 +44,12 @@ constexpr float kDepthNear = 1.f + kDepthTieTolerance;
 // The reference's grazing-ray rejection: a pixel whose ray meets the disc at
 // |cos| < 0.05 is not covered (spec §1.5 step 3).
 constexpr float kMinRayCos = 0.05f;
+// The footprint's clip to the disc's image keeps slack for float rounding: the bound is exact in
+// real arithmetic, and its rounding error is a few ulps of the pixel coordinate u (1e-4 px at
+// u = 256). 0.02 px plus 4e-6 |u| is ample and still trims a row or column off many footprints.
+inline float bound_slack(float u) {
+  return 0.02f + 4e-6f * std::fabs(u);
+}
 
 // The cloud as separate planes, made once per project() call.
 struct SoaCloud {
@@ -121,7 +127,7 @@ inline int floor_to_int(float x) {
     float vl = v0 - r * fy * inv_z, vh = v0 + r * fy * inv_z;
     // ... clipped to a conservative bound of the disc's image: a disc point differs from the
     // centre by at most r sqrt(1 - n_k^2) along axis k, so x/z lies between the extreme
-    // ratios. Pixels outside would fail step 3 anyway; the margin of 1 px absorbs rounding.
+    // ratios. Pixels outside would fail step 3 anyway; bound_slack absorbs rounding.
     const float ex = r * std::sqrt(std::max(0.f, 1.f - qx * qx));
     const float ey = r * std::sqrt(std::max(0.f, 1.f - qy * qy));
     const float ez = r * std::sqrt(std::max(0.f, 1.f - qz * qz));
@@ -132,10 +138,11 @@ inline int floor_to_int(float x) {
     const float ax1 = std::max((px + ex) * inv_z0, (px + ex) * inv_z1);
     const float ay0 = std::min((py - ey) * inv_z0, (py - ey) * inv_z1);
     const float ay1 = std::max((py + ey) * inv_z0, (py + ey) * inv_z1);
-    ul = bounded ? std::max(ul, fx * ax0 + cx - 1.f) : ul;
-    uh = bounded ? std::min(uh, fx * ax1 + cx + 1.f) : uh;
-    vl = bounded ? std::max(vl, fy * ay0 + cy - 1.f) : vl;
-    vh = bounded ? std::min(vh, fy * ay1 + cy + 1.f) : vh;
+    const float bu0 = fx * ax0 + cx, bu1 = fx * ax1 + cx, bv0 = fy * ay0 + cy, bv1 = fy * ay1 + cy;
+    ul = bounded ? std::max(ul, bu0 - bound_slack(bu0)) : ul;
+    uh = bounded ? std::min(uh, bu1 + bound_slack(bu1)) : uh;
+    vl = bounded ? std::max(vl, bv0 - bound_slack(bv0)) : vl;
+    vh = bounded ? std::min(vh, bv1 + bound_slack(bv1)) : vh;
     // The first and last pixel whose centre (k + 0.5) lies in [lo, hi], clamped to the image.
     const int c_lo = std::max(0, ceil_to_int(ul - 0.5f));
     const int c_hi = std::min(last_col, floor_to_int(uh - 0.5f));
