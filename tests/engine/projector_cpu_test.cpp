@@ -87,6 +87,24 @@ TEST(CpuProjector, MatchesBruteForceDefinitionOnRandomClouds) {
   }
 }
 
+// The footprint's clip to the disc's image keeps only a rounding slack that grows with the pixel
+// coordinate: on a large image too, no pixel the definition covers lies outside it.
+TEST(CpuProjector, MatchesBruteForceDefinitionOnALargeImage) {
+  const auto cpu = make_projector("cpu");
+  const SurfelCloud cloud = test::random_cloud(60, 4, 0.03f, 0.15f, 3);
+  auto cams = grid_for(cloud, 1200);
+  cams.resize(1);
+  const ImageBatch got = cpu->project(cloud, cams);
+  const ImageBatch want = brute_force_project(cloud, cams, {});
+  std::size_t differ = 0, fg = 0;
+  for (std::size_t i = 0; i < got.index.size(); ++i) {
+    fg += want.mask[i];
+    differ += got.index[i] != want.index[i];
+  }
+  EXPECT_GT(fg, 50000u);
+  EXPECT_LE(differ, 2u);
+}
+
 TEST(CpuProjector, FrontoParallelDiscCoversItsAnalyticArea) {
   // A disc of radius 0.1 m at 2 m facing the camera: radius 0.1 * 256 / 2 = 12.8 px.
   SurfelCloud cloud;
@@ -189,6 +207,23 @@ TEST(CpuProjector, RejectsInvalidCloudsAndMixedImageSizes) {
   cams[5].X_WC.translation().x() = std::numeric_limits<float>::quiet_NaN();
   EXPECT_THROW(cpu->project(test::sphere_cloud(10, 1.f, 0.1f), cams), InvalidInput);
   EXPECT_THROW(make_projector("vulkan"), InvalidInput);
+}
+
+// Footprints are 16-bit pixel coordinates: a wider image is refused with a message, not drawn
+// wrongly.
+TEST(CpuProjector, RefusesImagesWiderThanItsFootprintsReach) {
+  const auto cpu = make_projector("cpu");
+  auto cams = grid_for(test::sphere_cloud(10, 1.f, 0.1f), 32);
+  cams.resize(1);
+  cams[0].K.width = 40000, cams[0].K.height = 2;
+  try {
+    cpu->project(test::sphere_cloud(10, 1.f, 0.1f), cams);
+    FAIL() << "accepted a 40000 px wide image";
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("40000x2, the cpu backend takes at most 32767 pixels"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 // A golden index image of a small fixed cloud: any change to the splatting rule shows here.
