@@ -354,7 +354,7 @@ class CpuProjector final : public Projector {
       throw InvalidInput("camera 0: image size " + std::to_string(w) + "x" + std::to_string(h) +
                          ", the cpu backend takes at most " + std::to_string(kMaxImageSide) +
                          " pixels a side");
-    out.resize_uncleared(V, w, h, cloud.has_labels());  // each task clears its own rows
+    out.resize_uncleared(V, w, h, cloud.has_labels());  // each task fills its own rows
 
     const SoaCloud soa(cloud, options.radius_scale);
     tbb::enumerable_thread_specific<ViewScratch> scratch;

@@ -27,12 +27,10 @@ struct ImageBatch {
   // Sets the size and clears every plane (mask 0, index -1, depth +inf, label -1), keeping the
   // allocated storage when it is large enough.
   void reset(int views, int width, int height, bool with_labels);
-  // Sets the size without clearing: the planes hold stale values until clear_rows() is called
-  // for every row of every view. For backends that clear each view in the task that draws it,
-  // in parallel and while the view's memory is hot in the cache.
+  // Sets the size without clearing: the planes hold stale values until the caller writes every
+  // pixel. For backends that fill each view in the task that draws it, in parallel and while
+  // the view's memory is hot in the cache.
   void resize_uncleared(int views, int width, int height, bool with_labels);
-  // Clears rows [row0, row1) of view v to empty.
-  void clear_rows(int v, int row0, int row1);
 
   std::size_t pixels_per_view() const { return std::size_t(width) * height; }
   MaskView mask_view(int v) const {
