@@ -10,8 +10,8 @@
 // Speed: the cloud is copied once into SoA planes; each view transforms all surfels and computes
 // their footprints in plain loops the compiler vectorises; a footprint is the spec's square
 // clipped to a conservative bound of the disc's perspective image, so pixels the disc cannot
-// cover are rarely visited. The surfels with a footprint are then packed into records in depth
-// order (a counting sort), so the pixel loop reads memory in sequence. The pixel test runs four
+// cover are rarely visited. The surfels with a footprint are then written as small records in
+// depth order (a counting sort), which the pixel loop reads in sequence. The pixel test runs four
 // pixels at a time (SSE2, the x86-64 baseline) with blended stores of depth and index, no branch
 // on the outcome, and a scalar path that performs the same float operations in the same order;
 // the mask and label images are derived from the index image once per view. Surfels are drawn
@@ -153,8 +153,8 @@ inline int floor_to_int(float x) {
   }
 }
 
-// What the pixel loop needs of one surfel, packed into one record so that the loop, which runs
-// in depth order, reads memory in sequence rather than gathering from a dozen planes.
+// One surfel with a footprint, as the depth-order pass writes it: the loop reads these in
+// sequence and gathers a surfel's geometry from the planes only when it draws the surfel.
 constexpr int kMaxImageSide = 32767;
 struct Splat {
   std::int16_t c_lo, c_hi, r_lo, r_hi;  // pixel footprint, clamped to the image
