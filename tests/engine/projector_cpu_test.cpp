@@ -57,6 +57,29 @@ std::vector<Camera> grid_for(const SurfelCloud& cloud, int size) {
   return make_views("grid", K, frame_cloud(cloud, K, CentreMode::paper));
 }
 
+// Compares a projection with the brute-force one pixel by pixel: where the index images agree,
+// mask, label and depth must agree too. Returns the pixels whose index differs and the
+// definition's foreground pixels.
+struct BruteForceComparison {
+  std::size_t differ = 0, foreground = 0;
+};
+BruteForceComparison compare_with_brute_force(const ImageBatch& got, const ImageBatch& want) {
+  BruteForceComparison c;
+  for (std::size_t i = 0; i < got.index.size(); ++i) {
+    c.foreground += want.mask[i];
+    if (got.index[i] != want.index[i]) {
+      ++c.differ;
+      continue;
+    }
+    EXPECT_EQ(got.mask[i], want.mask[i]);
+    EXPECT_EQ(got.label[i], want.label[i]);
+    if (want.mask[i]) {
+      EXPECT_NEAR(got.depth[i], want.depth[i], 1e-5f * want.depth[i]);
+    }
+  }
+  return c;
+}
+
 TEST(CpuProjector, MatchesBruteForceDefinitionOnRandomClouds) {
   const auto cpu = make_projector("cpu");
   for (std::uint64_t seed : {1u, 2u, 3u}) {
@@ -65,21 +88,8 @@ TEST(CpuProjector, MatchesBruteForceDefinitionOnRandomClouds) {
     for (bool cull : {false, true}) {
       ProjectOptions opt;
       opt.back_face_culling = cull;
-      const ImageBatch got = cpu->project(cloud, cams, opt);
-      const ImageBatch want = brute_force_project(cloud, cams, opt);
-      std::size_t differ = 0, fg = 0;
-      for (std::size_t i = 0; i < got.index.size(); ++i) {
-        fg += want.mask[i];
-        if (got.index[i] != want.index[i]) {
-          ++differ;
-          continue;
-        }
-        EXPECT_EQ(got.mask[i], want.mask[i]);
-        EXPECT_EQ(got.label[i], want.label[i]);
-        if (want.mask[i]) {
-          EXPECT_NEAR(got.depth[i], want.depth[i], 1e-5f * want.depth[i]);
-        }
-      }
+      const auto [differ, fg] = compare_with_brute_force(cpu->project(cloud, cams, opt),
+                                                         brute_force_project(cloud, cams, opt));
       // Only float rounding exactly on a footprint edge may differ.
       EXPECT_GT(fg, 1000u);
       EXPECT_LE(differ, 2u) << "seed " << seed << " cull " << cull;
@@ -94,13 +104,8 @@ TEST(CpuProjector, MatchesBruteForceDefinitionOnALargeImage) {
   const SurfelCloud cloud = test::random_cloud(60, 4, 0.03f, 0.15f, 3);
   auto cams = grid_for(cloud, 1200);
   cams.resize(1);
-  const ImageBatch got = cpu->project(cloud, cams);
-  const ImageBatch want = brute_force_project(cloud, cams, {});
-  std::size_t differ = 0, fg = 0;
-  for (std::size_t i = 0; i < got.index.size(); ++i) {
-    fg += want.mask[i];
-    differ += got.index[i] != want.index[i];
-  }
+  const auto [differ, fg] =
+      compare_with_brute_force(cpu->project(cloud, cams), brute_force_project(cloud, cams, {}));
   EXPECT_GT(fg, 50000u);
   EXPECT_LE(differ, 2u);
 }
