@@ -42,6 +42,8 @@ pkg_check_modules(MAXFLOW REQUIRED IMPORTED_TARGET maxflow)
 # TinyXML, the XML parser urdfdom uses: the URDF loader parses with it first, for the line of a
 # malformed file (urdfdom reports the error without it).
 pkg_check_modules(TINYXML REQUIRED IMPORTED_TARGET tinyxml)
+# MuJoCo (libmujoco-dev 2.2): the physics-checked executor (pipeline/execution/mujoco_executor).
+find_package(mujoco 2.2 REQUIRED)
 if(PARTGRASP_WITH_EGL)
   find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
 endif()

@@ -16,3 +16,6 @@ target_link_libraries(bench_motion PRIVATE partgrasp::pipeline benchmark::benchm
 
 add_executable(bench_grasp bench_grasp.cpp)
 target_link_libraries(bench_grasp PRIVATE partgrasp::pipeline benchmark::benchmark partgrasp_flags)
+
+add_executable(bench_physics bench_physics.cpp)
+target_link_libraries(bench_physics PRIVATE partgrasp::pipeline benchmark::benchmark partgrasp_flags)

@@ -11,6 +11,8 @@ packages=(
   libegl-dev libopengl-dev libgles-dev libegl-mesa0 libgl1-mesa-dri
   # pipeline (graph-cut label optimisation, occupancy octree, collision, planning, robot models)
   libmaxflow-dev liboctomap-dev libfcl-dev libompl-dev liburdfdom-dev libtinyxml-dev
+  # physics-checked execution (MuJoCo; its renderer draws over EGL)
+  libmujoco-dev
   # bindings and tests
   nlohmann-json3-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
   pybind11-dev python3-dev python3-numpy python3-pytest

@@ -119,3 +119,12 @@ if(PARTGRASP_WITH_VIEWER)
   set_tests_properties(viewer.chromium PROPERTIES LABELS viewer TIMEOUT 240
     SKIP_REGULAR_EXPRESSION "SKIPPED:")
 endif()
+
+# The renderer's test reaches into the pipeline's private header (pipeline/src/execution) and
+# MuJoCo itself.
+if(TARGET pipeline_execution_mujoco_render_test)
+  target_include_directories(pipeline_execution_mujoco_render_test PRIVATE
+    ${PROJECT_SOURCE_DIR}/pipeline/src)
+  target_link_libraries(pipeline_execution_mujoco_render_test PRIVATE mujoco::mujoco)
+  target_sources(pipeline_execution_mujoco_render_test PRIVATE support/mesa_leak_check_off.cpp)
+endif()

@@ -14,6 +14,7 @@
 #include "partgrasp/engine/image_io.hpp"
 #include "partgrasp/engine/stopwatch.hpp"
 #include "partgrasp/pipeline/eval/grasp_eval.hpp"
+#include "partgrasp/pipeline/plan/physics_check.hpp"
 #include "partgrasp/pipeline/plan/plan_report.hpp"
 #include "partgrasp/pipeline/recognition/bish_pa_params.hpp"
 #include "partgrasp/pipeline/scan/depth_folder.hpp"
@@ -35,6 +36,9 @@ struct PlanCommands::State {
   std::string scene, frames, cloud, poses, task = "cup:handle", dataset, out, robot = "ur5";
   double completeness = 1.0, category_tolerance = PipelineOptions().category_tolerance;
   bool no_filter = false, known_category = false;
+  // paper: the simulated executor judges (the paper's criterion); mujoco: the MuJoCo physics
+  // check judges too, beside it.
+  std::string executor = "paper";
   QueryArgs query;
   // demo
   std::string demo_out = "out/demo";
@@ -105,6 +109,16 @@ int report(const PipelineResult& r, const PipelineOptions& o, const std::string&
   std::printf("wrote");
   for (const fs::path& f : files) std::printf(" %s", f.filename().string().c_str());
   std::printf(" to %s\n", out.string().c_str());
+  if (r.physics) {
+    const PhysicsOutcome& p = *r.physics;
+    std::printf("physics (MuJoCo, %.1f s simulated in %.1f s): %s: %s\n", p.simulated_s, p.wall_s,
+                p.outcome.c_str(), p.detail.c_str());
+    std::printf("paper's criterion: %s\n", r.success() ? "success" : r.failure_cause.c_str());
+    if (p.success()) return 0;
+    std::fprintf(stderr, "partgrasp: the physics check failed: %s: %s\n", p.outcome.c_str(),
+                 p.detail.c_str());
+    return 1;
+  }
   if (r.success()) {
     std::printf("success%s\n",
                 r.execution ? " (the simulated executor's verdict)" : " (planned; not executed)");
@@ -113,6 +127,26 @@ int report(const PipelineResult& r, const PipelineOptions& o, const std::string&
   std::fprintf(stderr, "partgrasp: no solution: %s: %s\n", r.failure_cause.c_str(),
                r.detail.c_str());
   return 1;
+}
+
+// The MuJoCo check of a planned result, its frames in OUT/physics (nullopt: nothing planned).
+std::optional<PhysicsOutcome> run_physics(const PipelineResult& r, const Scene& scene,
+                                          const fs::path& scene_dir, const fs::path& out) {
+  if (isatty(STDERR_FILENO)) std::cerr << "\r\033[Kphysics: MuJoCo plays the trajectory" << std::flush;
+  MujocoOptions mo;
+  mo.frames_dir = out / "physics";
+  mo.frame_width = 480;
+  mo.frame_height = 360;
+  return physics_check(r, scene, scene_dir, mo);
+}
+
+// --executor, for plan, demo and eval grasps.
+void add_executor(CLI::App* app, std::string& executor) {
+  app->add_option("--executor", executor,
+                  "paper: the simulated executor judges as the paper does; mujoco: MuJoCo also "
+                  "plays the trajectory, closes, lifts 10 cm and holds 2 s, and judges by physics")
+      ->check(CLI::IsMember({"paper", "mujoco"}))
+      ->capture_default_str();
 }
 
 int run_plan(const PlanCommands::State& s) {
@@ -124,9 +158,15 @@ int run_plan(const PlanCommands::State& s) {
   const Pipeline pipeline(dataset, o);
   std::optional<PipelineResult> r;
   std::string input;
+  if (s.executor == "mujoco" && s.scene.empty())
+    throw InvalidInput("plan: --executor mujoco needs --scene (the physics check plays the "
+                       "trajectory against the scene's real objects)");
   if (!s.scene.empty()) {
     input = s.scene;
-    r = pipeline.run(read_scene_file(s.scene), fs::path(s.scene).parent_path(), task);
+    const Scene scene = read_scene_file(s.scene);
+    const fs::path dir = fs::path(s.scene).parent_path();
+    r = pipeline.run(scene, dir, task);
+    if (s.executor == "mujoco") r->physics = run_physics(*r, scene, dir, s.out);
   } else if (!s.frames.empty()) {
     input = s.frames;
     const std::vector<DepthFrame> frames = read_depth_folder(s.frames);
@@ -156,7 +196,8 @@ int run_demo(const PlanCommands::State& s) {
               (out / "scene.json").string().c_str());
   const PartDataset dataset = dataset_for("");
   const PipelineOptions o = pipeline_options(s);  // `plan`'s options are not parsed: defaults
-  const PipelineResult r = Pipeline(dataset, o).run(scene, out, {"cup", "handle"});
+  PipelineResult r = Pipeline(dataset, o).run(scene, out, {"cup", "handle"});
+  if (s.executor == "mujoco") r.physics = run_physics(r, scene, out, out);
   return report(r, o, (out / "scene.json").string(), out);
 }
 
@@ -171,6 +212,7 @@ int run_eval_grasps(const PlanCommands::State& s) {
   o.seed = s.seed;
   o.train_per_category = s.train_per_category;
   o.pipeline = pipeline_options(s);  // completeness and the filter are set per trial
+  o.physics = s.executor == "mujoco";
   o.progress = progress_line("trials");
   const GraspEvalResult r = evaluate_grasps(o);
   if (!s.plot.empty()) write_png(s.plot, grasp_eval_plot(o, r));
@@ -214,6 +256,7 @@ void PlanCommands::add_to(CLI::App& app) {
   s.plan->add_flag("--known-category", s.known_category,
                    "Every cluster is of the task's category: skip categorisation");
   add_category_tolerance(s.plan, s.category_tolerance);
+  add_executor(s.plan, s.executor);
   s.plan->add_option("--out", s.out, "Output folder")->required();
   s.query.add_to(s.plan);
 
@@ -223,6 +266,7 @@ void PlanCommands::add_to(CLI::App& app) {
   s.demo->add_option("--seed", s.demo_seed, "Scene seed")->capture_default_str();
   s.demo->add_option("--other", s.demo_other, "The family of the second object on the table")
       ->capture_default_str();
+  add_executor(s.demo, s.executor);
 
   CLI::App* eval = app.get_subcommand("eval");
   s.eval_grasps = eval->add_subcommand(
@@ -246,6 +290,7 @@ void PlanCommands::add_to(CLI::App& app) {
   s.eval_grasps->add_option("--markdown", s.markdown, "Write the summary table as Markdown");
   s.eval_grasps->add_option("--plot", s.plot, "Write the successes and failures as a PNG plot");
   add_category_tolerance(s.eval_grasps, s.category_tolerance);
+  add_executor(s.eval_grasps, s.executor);
   s.query.add_to(s.eval_grasps);
 }
 

@@ -13,6 +13,7 @@
 #include "partgrasp/engine/random.hpp"
 #include "partgrasp/engine/stopwatch.hpp"
 #include "partgrasp/pipeline/eval/recognition_eval.hpp"
+#include "partgrasp/pipeline/plan/physics_check.hpp"
 #include "partgrasp/pipeline/recognition/bish_pa_params.hpp"
 #include "partgrasp/pipeline/scan/scan_path.hpp"
 #include "partgrasp/pipeline/scan/scan_simulator.hpp"
@@ -52,11 +53,13 @@ struct Group {
   std::vector<const GraspTrial*> members;
   int successes = 0;
   std::map<std::string, int> failures;
+  int physics_trials = 0, physics_successes = 0;  // trials the physics check ran on
+  std::map<std::string, int> physics_outcomes;
 };
 std::vector<Group> groups(const GraspEvalOptions& o, const GraspEvalResult& r) {
   std::vector<Group> out;
   for (bool f : o.viewpoint_filter)
-    for (double c : o.completeness) out.push_back({c, f, {}, 0, {}});
+    for (double c : o.completeness) out.push_back({c, f, {}, 0, {}, 0, 0, {}});
   for (const GraspTrial& t : r.trials)
     for (Group& g : out)
       if (g.completeness == t.completeness && g.filter == t.viewpoint_filter) {
@@ -65,6 +68,11 @@ std::vector<Group> groups(const GraspEvalOptions& o, const GraspEvalResult& r) {
           ++g.successes;
         else
           ++g.failures[t.failure_cause];
+        if (t.physics_success) {
+          ++g.physics_trials;
+          g.physics_successes += *t.physics_success;
+          ++g.physics_outcomes[t.physics_outcome];
+        }
       }
   return out;
 }
@@ -153,6 +161,13 @@ GraspEvalResult evaluate_grasps(const GraspEvalOptions& options) {
           t.failure_cause = r.failure_cause;
           t.detail = r.detail;
           t.times = r.times;
+          if (options.physics)
+            if (const auto p = physics_check(r, scene, ".", options.physics_options)) {
+              t.physics_success = p->success();
+              t.physics_outcome = p->outcome;
+              t.physics_detail = p->detail;
+              t.physics_wall_s = p->wall_s;
+            }
           result.trials.push_back(std::move(t));
           if (options.progress) options.progress(++done, total);
         }
@@ -179,6 +194,13 @@ std::string grasp_eval_json(const GraspEvalOptions& o, const GraspEvalResult& r)
          {"success", t.success},
          {"failure_cause", t.success ? nlohmann::json(nullptr) : nlohmann::json(t.failure_cause)},
          {"detail", t.detail},
+         {"physics_success",
+          t.physics_success ? nlohmann::json(*t.physics_success) : nlohmann::json(nullptr)},
+         {"physics_outcome", t.physics_success ? nlohmann::json(t.physics_outcome)
+                                               : nlohmann::json(nullptr)},
+         {"physics_detail", t.physics_success ? nlohmann::json(t.physics_detail)
+                                              : nlohmann::json(nullptr)},
+         {"physics_wall_s", t.physics_wall_s},
          {"planning_time_s", t.times.planning},
          {"total_time_s", t.times.total}});
   }
@@ -191,6 +213,9 @@ std::string grasp_eval_json(const GraspEvalOptions& o, const GraspEvalResult& r)
                        {"trials", g.members.size()},
                        {"successes", g.successes},
                        {"failures", f},
+                       {"physics_trials", g.physics_trials},
+                       {"physics_successes", g.physics_successes},
+                       {"physics_outcomes", g.physics_outcomes},
                        {"stage_medians_s", stage_medians(g.members)}});
   }
   nlohmann::json tasks = nlohmann::json::array();
@@ -204,7 +229,8 @@ std::string grasp_eval_json(const GraspEvalOptions& o, const GraspEvalResult& r)
                               {"viewpoint_filter", o.viewpoint_filter},
                               {"seed", o.seed},
                               {"train_per_category", o.train_per_category},
-                              {"params", o.params}}},
+                              {"params", o.params},
+                              {"executor", o.physics ? "mujoco" : "paper"}}},
                             {"trials", trials},
                             {"summary", summary},
                             {"stage_medians_s", stage_medians(all)},
@@ -217,8 +243,9 @@ std::string grasp_eval_markdown(const GraspEvalOptions& o, const GraspEvalResult
   const std::vector<std::string> cs = causes(r);
   md << "| filter | completeness | trials | successes |";
   for (const std::string& c : cs) md << " " << c << " |";
+  if (o.physics) md << " physics successes | physics outcomes |";
   md << "\n|---|---|---|---|";
-  for (std::size_t i = 0; i < cs.size(); ++i) md << "---|";
+  for (std::size_t i = 0; i < cs.size() + (o.physics ? 2 : 0); ++i) md << "---|";
   md << "\n";
   for (const Group& g : groups(o, r)) {
     md << "| " << (g.filter ? "on" : "off") << " | " << percent_label(g.completeness) << " | "
@@ -226,6 +253,12 @@ std::string grasp_eval_markdown(const GraspEvalOptions& o, const GraspEvalResult
     for (const std::string& c : cs) {
       const auto it = g.failures.find(c);
       md << " " << (it == g.failures.end() ? 0 : it->second) << " |";
+    }
+    if (o.physics) {
+      md << " " << g.physics_successes << " of " << g.physics_trials << " |";
+      std::string sep = " ";
+      for (const auto& [outcome, n] : g.physics_outcomes) md << sep << outcome << " " << n, sep = ", ";
+      md << " |";
     }
     md << "\n";
   }

@@ -210,6 +210,31 @@ std::string pipeline_result_json(const PipelineResult& r, const PipelineOptions&
         {"part_points_touched", e.part_points_touched},
         {"object_points_touched", e.object_points_touched}};
   }
+  nlohmann::json physics = nullptr;
+  if (r.physics) {
+    const PhysicsOutcome& p = *r.physics;
+    nlohmann::json contacts = nlohmann::json::array();
+    for (const ContactEvent& c : p.contacts)
+      contacts.push_back({{"time_s", c.time_s}, {"phase", c.phase}, {"a", c.a}, {"b", c.b}});
+    nlohmann::json frames = nlohmann::json::array();
+    for (const std::filesystem::path& f : p.frames) frames.push_back(f.filename().string());
+    physics = {{"engine", "mujoco"},
+               {"success", p.success()},
+               {"outcome", p.outcome},
+               {"detail", p.detail},
+               {"grasped_object", p.grasped_object},
+               {"touched_parts", p.touched_parts},
+               {"object_rise_m", p.object_rise_m},
+               {"X_WO_final", matrix_row_major(p.X_WO_final)},
+               {"collision_time_s", p.collision_time_s < 0 ? nlohmann::json(nullptr)
+                                                           : nlohmann::json(p.collision_time_s)},
+               {"simulated_s", p.simulated_s},
+               {"wall_s", p.wall_s},
+               {"real_time_factor", p.wall_s > 0 ? p.simulated_s / p.wall_s : 0.0},
+               {"warnings", p.warnings},
+               {"contacts", contacts},
+               {"frames", frames}};
+  }
   const nlohmann::json j = {
       {"partgrasp_version", std::string(version())},
       {"command", "plan"},
@@ -231,6 +256,8 @@ std::string pipeline_result_json(const PipelineResult& r, const PipelineOptions&
       {"motion", motion},
       {"robot", {{"name", r.robot.name}, {"X_WB", matrix_row_major(r.X_WB)}, {"start", r.start}}},
       {"execution", execution},
+      {"physics_success", r.physics ? nlohmann::json(r.physics->success()) : nlohmann::json(nullptr)},
+      {"physics", physics},
       {"times_s", times_json(r.times)}};
   return j.dump(2) + "\n";
 }
@@ -274,6 +301,16 @@ std::vector<std::filesystem::path> write_plan_outputs(const std::filesystem::pat
     write_trajectory_csv(r.motion.trajectory, dir / "trajectory.csv");
     written.push_back(dir / "trajectory.json");
     written.push_back(dir / "trajectory.csv");
+  }
+  if (r.physics && !r.physics->frames.empty()) {
+    // Eight frames spread over the run, from the approach to the end of the hold.
+    const std::vector<std::filesystem::path>& f = r.physics->frames;
+    std::vector<RgbImage> strip;
+    const std::size_t n = std::min<std::size_t>(8, f.size());
+    for (std::size_t i = 0; i < n; ++i)
+      strip.push_back(read_png(f[n == 1 ? 0 : i * (f.size() - 1) / (n - 1)]));
+    write_png(dir / "physics.png", contact_sheet(strip, 4));
+    written.push_back(dir / "physics.png");
   }
   if (viewer_available()) {
     write_viewer_page(dir / "plan.html", make_viewer_scene(r));

@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -27,6 +28,10 @@ struct GraspEvalOptions {
   std::string params = "P1";
   PipelineOptions
       pipeline;  // the base options of every trial (filter and completeness set per trial)
+  // Also judge every planned trial by physics (plan/physics_check.hpp, MuJoCo), beside the
+  // paper's criterion.
+  bool physics = false;
+  MujocoOptions physics_options;
   std::function<void(int done, int total)> progress;
 };
 
@@ -40,6 +45,11 @@ struct GraspTrial {
   bool success = false;
   std::string failure_cause;  // "" on success
   std::string detail;
+  // The physics check (when GraspEvalOptions::physics): its verdict, absent when it did not run
+  // (physics off, or nothing was planned), and its outcome and seconds.
+  std::optional<bool> physics_success;
+  std::string physics_outcome, physics_detail;
+  double physics_wall_s = 0;
   // times.planning: clusters → motion plan (the JSON's planning_time_s); times.scan: the scene's
   // one simulated scan, prorated by the frames this trial used.
   PipelineTimes times;
@@ -55,8 +65,10 @@ struct GraspEvalResult {
 GraspEvalResult evaluate_grasps(const GraspEvalOptions& options);
 
 // JSON (`partgrasp_version`, options, `trials` [{category, part, scene, completeness,
-// viewpoint_filter, success, failure_cause (null on success), planning_time_s, times}],
-// `summary` per (completeness, filter): successes and failures by cause, and `stage_medians_s`).
+// viewpoint_filter, success, failure_cause (null on success), physics_success (null when the
+// physics check did not run), physics_outcome, planning_time_s, times}], `summary` per
+// (completeness, filter): successes and failures by cause, physics successes and outcomes, and
+// `stage_medians_s`).
 std::string grasp_eval_json(const GraspEvalOptions& options, const GraspEvalResult& result);
 std::string grasp_eval_markdown(const GraspEvalOptions& options, const GraspEvalResult& result);
 // Stacked bars per completeness, filter on and off side by side: successes and each failure

@@ -23,6 +23,7 @@
 #include <Eigen/Geometry>
 
 #include "partgrasp/pipeline/execution/executor.hpp"
+#include "partgrasp/pipeline/execution/mujoco_executor.hpp"
 #include "partgrasp/pipeline/grasp/grasp_candidates.hpp"
 #include "partgrasp/pipeline/motion/grasp_motion.hpp"
 #include "partgrasp/pipeline/motion/robot_model.hpp"
@@ -139,6 +140,9 @@ struct PipelineResult {
   Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();
   std::vector<double> start;
   std::optional<ExecutionResult> execution;  // absent when nothing executed the plan
+  // The physics check (plan/physics_check.hpp), when the caller ran it; it does not change
+  // success() (the paper's criterion), it stands beside it.
+  std::optional<PhysicsOutcome> physics;
   // "" on success; else "no object of the category", "no grasp", "no motion plan", or the
   // executor's failure cause ("collision", "empty grasp", "wrong object", "wrong part").
   std::string failure_cause;

@@ -15,7 +15,9 @@ namespace partgrasp {
 // The result as JSON: partgrasp_version, the task, success and failure_cause (null on success),
 // detail, the clusters (category, surfels, truth, part points), the chosen object, its parts, the
 // ranked grasps (pose as a 4×4 row-major X_WG, width, score), the motion (attempts, waypoints,
-// trajectory duration), the execution, the parameters and times_s (every stage, planning, total).
+// trajectory duration), the execution, physics_success and physics (the MuJoCo check: outcome,
+// contact log, final pose, frames; null when not run), the parameters and times_s (every stage,
+// planning, total).
 // `input` names what was planned on (a scene file, a folder, a cloud).
 std::string pipeline_result_json(const PipelineResult& result, const PipelineOptions& options,
                                  const std::string& input);
@@ -30,7 +32,8 @@ RgbImage render_target(const PipelineResult& result, int size = 512);
 RgbImage render_grasp(const PipelineResult& result, int size = 512);
 
 // Writes into `dir` (created): plan.json, target.png, grasp.png, trajectory.json and
-// trajectory.csv (when a motion was planned) and, when the build has the viewer, plan.html.
+// trajectory.csv (when a motion was planned), physics.png (a strip of the physics run's frames,
+// when it wrote some) and, when the build has the viewer, plan.html.
 // Returns the paths written. Every file is written to a temporary name and renamed.
 std::vector<std::filesystem::path> write_plan_outputs(const std::filesystem::path& dir,
                                                       const PipelineResult& result,
