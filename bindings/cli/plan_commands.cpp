@@ -132,11 +132,13 @@ int report(const PipelineResult& r, const PipelineOptions& o, const std::string&
 // The MuJoCo check of a planned result, its frames in OUT/physics (nullopt: nothing planned).
 std::optional<PhysicsOutcome> run_physics(const PipelineResult& r, const Scene& scene,
                                           const fs::path& scene_dir, const fs::path& out) {
-  if (isatty(STDERR_FILENO)) std::cerr << "\r\033[Kphysics: MuJoCo plays the trajectory" << std::flush;
+  if (isatty(STDERR_FILENO))
+    std::cerr << "\r\033[Kphysics: MuJoCo plays the trajectory" << std::flush;
   MujocoOptions mo;
   mo.frames_dir = out / "physics";
-  mo.frame_width = 480;
-  mo.frame_height = 360;
+  mo.frame_width = 400;
+  mo.frame_height = 300;
+  mo.frame_period = 0.25;
   return physics_check(r, scene, scene_dir, mo);
 }
 
@@ -159,8 +161,9 @@ int run_plan(const PlanCommands::State& s) {
   std::optional<PipelineResult> r;
   std::string input;
   if (s.executor == "mujoco" && s.scene.empty())
-    throw InvalidInput("plan: --executor mujoco needs --scene (the physics check plays the "
-                       "trajectory against the scene's real objects)");
+    throw InvalidInput(
+        "plan: --executor mujoco needs --scene (the physics check plays the "
+        "trajectory against the scene's real objects)");
   if (!s.scene.empty()) {
     input = s.scene;
     const Scene scene = read_scene_file(s.scene);

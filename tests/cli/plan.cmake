@@ -90,6 +90,39 @@ if(NOT rc EQUAL 1 OR NOT err MATCHES "no (motion plan|grasp)|home configuration"
   message(FATAL_ERROR "unreachable object: exit ${rc}, expected 1 with the cause\n${out}\n${err}")
 endif()
 
+# The physics check: MuJoCo's verdict beside the paper's, with its frames; a cloud (no ground
+# truth to simulate) is refused with the reason.
+execute_process(COMMAND ${EXE} plan --scene ${W}/scene.json --task cup:handle --dataset ${W}/ds.pgds
+                        --executor mujoco --out ${W}/plan_mj
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT (rc EQUAL 0 OR rc EQUAL 1))
+  message(FATAL_ERROR "plan --executor mujoco: exit ${rc}\n${out}\n${err}")
+endif()
+file(READ ${W}/plan_mj/plan.json j)
+string(JSON planned GET "${j}" motion found)
+string(JSON physics_success GET "${j}" physics_success)
+if(planned)
+  string(JSON outcome GET "${j}" physics outcome)
+  if(NOT outcome MATCHES "^(success|wrong_part|slipped|dropped|collided)$")
+    message(FATAL_ERROR "plan --executor mujoco: physics outcome '${outcome}'\n${j}")
+  endif()
+  if(NOT out MATCHES "physics \\(MuJoCo" OR NOT EXISTS ${W}/plan_mj/physics.png
+     OR NOT EXISTS ${W}/plan_mj/physics/frame_0000.png)
+    message(FATAL_ERROR "plan --executor mujoco: no verdict or frames\n${out}")
+  endif()
+  if(physics_success AND NOT rc EQUAL 0)
+    message(FATAL_ERROR "plan --executor mujoco: physics success but exit ${rc}")
+  endif()
+  message(STATUS "plan --executor mujoco: ${outcome}")
+elseif(NOT physics_success STREQUAL "null" AND NOT physics_success STREQUAL "")
+  message(FATAL_ERROR "nothing planned, but physics_success is ${physics_success}")
+endif()
+run("mujoco without a scene" 3 plan --cloud ${W}/absent.pcd --task cup:handle --dataset ${W}/ds.pgds
+    --executor mujoco --out ${W}/bad)
+if(NOT err MATCHES "--executor mujoco needs --scene")
+  message(FATAL_ERROR "mujoco without a scene: ${err}")
+endif()
+
 # A tiny eval grasps: the JSON has the trial fields.
 run("eval grasps" 0 eval grasps --tasks cup:handle --scenes 1 --completeness 1 --train-per-category 3
     --json ${W}/grasps.json --plot ${W}/grasps.png)
@@ -107,6 +140,31 @@ endforeach()
 if(NOT EXISTS ${W}/grasps.png)
   message(FATAL_ERROR "eval grasps did not write the plot")
 endif()
+string(JSON v GET "${j}" trials 0 physics_success)
+if(NOT v STREQUAL "null" AND NOT v STREQUAL "")
+  message(FATAL_ERROR "eval grasps without --executor mujoco: physics_success is ${v}")
+endif()
+# With --executor mujoco every planned trial also has the physics verdict (scene 1 of seed 0
+# plans with the filter on).
+run("eval grasps mujoco" 0 eval grasps --tasks cup:handle --scenes 2 --completeness 1
+    --executor mujoco --json ${W}/grasps_mj.json)
+file(READ ${W}/grasps_mj.json j)
+string(JSON n LENGTH "${j}" trials)
+math(EXPR last "${n} - 1")
+set(physics_runs 0)
+foreach(i RANGE ${last})
+  string(JSON planned GET "${j}" trials ${i} success)
+  string(JSON cause GET "${j}" trials ${i} failure_cause)
+  string(JSON outcome GET "${j}" trials ${i} physics_outcome)
+  if(outcome MATCHES "^(success|wrong_part|slipped|dropped|collided)$")
+    math(EXPR physics_runs "${physics_runs} + 1")
+  elseif(planned OR cause MATCHES "^(collision|empty grasp|wrong object|wrong part)$")
+    message(FATAL_ERROR "eval grasps mujoco: planned trial ${i} has no physics outcome\n${j}")
+  endif()
+endforeach()
+if(physics_runs EQUAL 0)
+  message(FATAL_ERROR "eval grasps mujoco: no trial was planned, so physics never ran\n${j}")
+endif()
 
 # demo: the README's main job writes the JSON result (with success) and the pictures.
 execute_process(COMMAND ${EXE} demo --out ${W}/demo RESULT_VARIABLE rc OUTPUT_VARIABLE out
@@ -117,6 +175,25 @@ endif()
 file(READ ${W}/demo/plan.json j)
 string(JSON success GET "${j}" success)
 message(STATUS "demo: success=${success}")
+
+# demo --executor mujoco: the physics verdict in the JSON and on stdout, and its frames.
+execute_process(COMMAND ${EXE} demo --executor mujoco --out ${W}/demo_mj RESULT_VARIABLE rc
+                OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT (rc EQUAL 0 OR rc EQUAL 1) OR NOT EXISTS ${W}/demo_mj/plan.json)
+  message(FATAL_ERROR "demo --executor mujoco: exit ${rc}\n${out}\n${err}")
+endif()
+file(READ ${W}/demo_mj/plan.json j)
+string(JSON outcome GET "${j}" physics outcome)
+string(JSON physics_success GET "${j}" physics_success)
+string(JSON n_frames LENGTH "${j}" physics frames)
+if(NOT outcome MATCHES "^(success|wrong_part|slipped|dropped|collided)$" OR n_frames LESS 10
+   OR NOT EXISTS ${W}/demo_mj/physics.png OR NOT out MATCHES "physics \\(MuJoCo")
+  message(FATAL_ERROR "demo --executor mujoco: outcome '${outcome}', ${n_frames} frames\n${out}")
+endif()
+if(physics_success AND NOT rc EQUAL 0)
+  message(FATAL_ERROR "demo --executor mujoco: physics success but exit ${rc}")
+endif()
+message(STATUS "demo --executor mujoco: ${outcome}")
 
 # batch plan: the same result as `plan` for the same scene (all but the stage times), a missing
 # scene recorded as failed, and the task checked before anything runs.

@@ -83,7 +83,8 @@ TEST(BoxDecomposition, MugCoversItsSurfaceKeepsTheHandleOpenAndLabelsParts) {
   for (std::size_t f = 0; f < mug.faces.size(); ++f)
     if (mug.face_labels[f] != handle)
       for (std::int32_t v : mug.faces[f]) wall = std::max(wall, double(mug.vertices[v].x()));
-  const Eigen::Vector3d hole(0.5 * (wall + hi.x()), 0.5 * (lo.y() + hi.y()), 0.5 * (lo.z() + hi.z()));
+  const Eigen::Vector3d hole(0.5 * (wall + hi.x()), 0.5 * (lo.y() + hi.y()),
+                             0.5 * (lo.z() + hi.z()));
   for (const PartBox& b : boxes) EXPECT_FALSE(inside(b, hole)) << "box at " << b.centre.transpose();
   // Labels: a box's nearest vertex carries its label (brute force), for all but boundary boxes.
   const std::vector<std::int32_t> vl = vertex_labels_from_faces(mug);
@@ -139,7 +140,8 @@ struct Bench {
   }
 
   // IK solution of X_WT nearest (mod turns) to `near`, unwrapped next to it.
-  std::vector<double> ik_near(const Eigen::Isometry3d& X_WT, const std::vector<double>& near) const {
+  std::vector<double> ik_near(const Eigen::Isometry3d& X_WT,
+                              const std::vector<double>& near) const {
     const std::vector<std::vector<double>> all = solve_ik_or_throw(robot, X_WT, X_WB);
     const std::vector<double>* best = &all.front();
     for (const std::vector<double>& q : all)
@@ -195,15 +197,17 @@ TEST(MujocoExecutor, LiftsACubeGraspedAcrossItsFaces) {
   // The fingers' contacts with the cube are in the log, during the close.
   bool finger_contact = false;
   for (const ContactEvent& c : out.contacts)
-    finger_contact = finger_contact || (c.phase == "close" && c.a.find("finger") != std::string::npos &&
-                                        c.b == "cube_1/body");
+    finger_contact =
+        finger_contact ||
+        (c.phase == "close" && c.a.find("finger") != std::string::npos && c.b == "cube_1/body");
   EXPECT_TRUE(finger_contact);
 }
 
 TEST(MujocoExecutor, JawsClosingInTheAirDropNothing) {
   const Bench bench;
   MujocoExecutor ex(bench.scene({cube_object({0, 0, kTable}, 0.05)}));
-  const PhysicsOutcome out = ex.simulate(bench.top_down({0, 0, kTable + 0.25}), {"cube", "body"}, 0);
+  const PhysicsOutcome out =
+      ex.simulate(bench.top_down({0, 0, kTable + 0.25}), {"cube", "body"}, 0);
   EXPECT_EQ(out.outcome, "dropped") << out.detail;
   EXPECT_EQ(out.grasped_object, -1);
   // The cube stayed where it was.
@@ -214,7 +218,8 @@ TEST(MujocoExecutor, APathThroughTheTableCollides) {
   const Bench bench;
   MujocoExecutor ex(bench.scene({cube_object({0.15, 0, kTable}, 0.05)}));
   // The grasp centre 1 cm below the table top: the fingertips (3 cm further) go into it.
-  const PhysicsOutcome out = ex.simulate(bench.top_down({0, 0, kTable - 0.01}), {"cube", "body"}, 0);
+  const PhysicsOutcome out =
+      ex.simulate(bench.top_down({0, 0, kTable - 0.01}), {"cube", "body"}, 0);
   EXPECT_EQ(out.outcome, "collided") << out.detail;
   EXPECT_NE(out.detail.find("table"), std::string::npos) << out.detail;
   EXPECT_GT(out.collision_time_s, 0);

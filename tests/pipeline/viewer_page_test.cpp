@@ -403,6 +403,21 @@ TEST(ViewerPage, PageInlinesTheBundle) {
   EXPECT_FALSE(contains(page, "<link"));
 }
 
+TEST(ViewerPage, ImagesAreInlinedWithEscapedCaptions) {
+  if (!viewer_available()) GTEST_SKIP() << "built without the viewer (PARTGRASP_WITH_VIEWER=OFF)";
+  Fixture f;
+  EXPECT_FALSE(contains(viewer_page_html(f.scene), "partgrasp-images"));
+  // Bytes that base64 to a known text: "\x89PNG" -> "iVBORw==".
+  f.scene.images.push_back({"MuJoCo: success <lifted> & held", std::string("\x89PNG", 4)});
+  const std::string page = viewer_page_html(f.scene);
+  EXPECT_EQ(count_of(page, "id=\"partgrasp-images\""), 1u);
+  EXPECT_TRUE(contains(page, "src=\"data:image/png;base64,iVBORw==\""));
+  EXPECT_TRUE(contains(page, "<figcaption>MuJoCo: success &lt;lifted&gt; &amp; held</figcaption>"));
+  // The panel is plain HTML before the scene document; the document is unchanged.
+  EXPECT_LT(page.find("partgrasp-images"), page.find("id=\"partgrasp-scene\""));
+  EXPECT_EQ(json::parse(embedded_json(page)), json::parse(viewer_scene_json(f.scene)));
+}
+
 TEST(ViewerPage, WritesAtomically) {
   if (!viewer_available()) GTEST_SKIP() << "built without the viewer (PARTGRASP_WITH_VIEWER=OFF)";
   test::TempDir dir("viewer-page");

@@ -196,10 +196,10 @@ std::string grasp_eval_json(const GraspEvalOptions& o, const GraspEvalResult& r)
          {"detail", t.detail},
          {"physics_success",
           t.physics_success ? nlohmann::json(*t.physics_success) : nlohmann::json(nullptr)},
-         {"physics_outcome", t.physics_success ? nlohmann::json(t.physics_outcome)
-                                               : nlohmann::json(nullptr)},
-         {"physics_detail", t.physics_success ? nlohmann::json(t.physics_detail)
-                                              : nlohmann::json(nullptr)},
+         {"physics_outcome",
+          t.physics_success ? nlohmann::json(t.physics_outcome) : nlohmann::json(nullptr)},
+         {"physics_detail",
+          t.physics_success ? nlohmann::json(t.physics_detail) : nlohmann::json(nullptr)},
          {"physics_wall_s", t.physics_wall_s},
          {"planning_time_s", t.times.planning},
          {"total_time_s", t.times.total}});
@@ -257,7 +257,8 @@ std::string grasp_eval_markdown(const GraspEvalOptions& o, const GraspEvalResult
     if (o.physics) {
       md << " " << g.physics_successes << " of " << g.physics_trials << " |";
       std::string sep = " ";
-      for (const auto& [outcome, n] : g.physics_outcomes) md << sep << outcome << " " << n, sep = ", ";
+      for (const auto& [outcome, n] : g.physics_outcomes)
+        md << sep << outcome << " " << n, sep = ", ";
       md << " |";
     }
     md << "\n";

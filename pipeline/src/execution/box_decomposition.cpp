@@ -95,7 +95,8 @@ std::vector<PartBox> decompose_into_boxes(const TriMesh& mesh,
   }
 
   const auto for_neighbours = [&](std::int64_t cell, auto&& visit) {
-    const std::int64_t i = cell % g.n[0], j = (cell / g.n[0]) % g.n[1], k = cell / (g.n[0] * g.n[1]);
+    const std::int64_t i = cell % g.n[0], j = (cell / g.n[0]) % g.n[1],
+                       k = cell / (g.n[0] * g.n[1]);
     if (i > 0) visit(cell - 1);
     if (i + 1 < g.n[0]) visit(cell + 1);
     if (j > 0) visit(cell - g.n[0]);
@@ -157,7 +158,8 @@ std::vector<PartBox> decompose_into_boxes(const TriMesh& mesh,
           for (std::int64_t jj = j; jj < j1; ++jj)
             for (std::int64_t ii = i; ii < i1; ++ii) used[g.index(ii, jj, kk)] = 1;
         PartBox box;
-        const Eigen::Vector3d c0 = g.origin + g.voxel * Eigen::Vector3d(double(i), double(j), double(k));
+        const Eigen::Vector3d c0 =
+            g.origin + g.voxel * Eigen::Vector3d(double(i), double(j), double(k));
         const Eigen::Vector3d c1 =
             g.origin + g.voxel * Eigen::Vector3d(double(i1), double(j1), double(k1));
         box.centre = 0.5 * (c0 + c1);

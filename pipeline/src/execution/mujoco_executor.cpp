@@ -34,7 +34,9 @@ std::string num(double v) {
   std::snprintf(buf, sizeof buf, "%.9g", v);
   return buf;
 }
-std::string vec(const Eigen::Vector3d& v) { return num(v.x()) + " " + num(v.y()) + " " + num(v.z()); }
+std::string vec(const Eigen::Vector3d& v) {
+  return num(v.x()) + " " + num(v.y()) + " " + num(v.z());
+}
 std::string pose_attrs(const Eigen::Isometry3d& X) {
   const Eigen::Quaterniond q(X.rotation());
   return "pos=\"" + vec(X.translation()) + "\" quat=\"" + num(q.w()) + " " + num(q.x()) + " " +
@@ -59,7 +61,9 @@ std::string shape_geom(const CollisionShape& s, const Eigen::Isometry3d& X_BS,
          pose_attrs(X_BS) + extra + "/>\n";
 }
 
-bool is_finger(const CollisionShape& s) { return s.closing_axis_L.squaredNorm() > 0; }
+bool is_finger(const CollisionShape& s) {
+  return s.closing_axis_L.squaredNorm() > 0;
+}
 
 double smoothstep(double s) {
   s = std::clamp(s, 0.0, 1.0);
@@ -121,8 +125,9 @@ std::string physics_mjcf(const PhysicsScene& scene, const MujocoOptions& options
 
   // The arm: link i + 1 is a child body of link i at the joint's origin, turning about its axis.
   const std::string arm_geom = " rgba=\"0.6 0.62 0.66 1\" density=\"1000\"";
-  const std::string finger_geom = " rgba=\"0.15 0.15 0.15 1\" density=\"1000\" condim=\"4\" friction=\"" +
-                                  num(options.finger_friction) + " 0.01 0.0001\"";
+  const std::string finger_geom =
+      " rgba=\"0.15 0.15 0.15 1\" density=\"1000\" condim=\"4\" friction=\"" +
+      num(options.finger_friction) + " 0.01 0.0001\"";
   int fingers = 0;
   x << "<body name=\"robot/" << robot.links[0].name << "\" " << pose_attrs(scene.X_WB) << ">\n";
   for (std::size_t i = 0; i < robot.links.size(); ++i) {
@@ -131,9 +136,8 @@ std::string physics_mjcf(const PhysicsScene& scene, const MujocoOptions& options
       const RobotJoint& j = robot.joints[i - 1];
       x << "<body name=\"robot/" << link.name << "\" " << pose_attrs(j.X_PJ) << ">\n"
         << "<joint name=\"" << j.name << "\" type=\"hinge\" axis=\"" << vec(j.axis)
-        << "\" limited=\"true\" range=\"" << num(j.lower) << " " << num(j.upper)
-        << "\" damping=\"" << num(kArmDamping) << "\" armature=\"" << num(kArmArmature)
-        << "\"/>\n";
+        << "\" limited=\"true\" range=\"" << num(j.lower) << " " << num(j.upper) << "\" damping=\""
+        << num(kArmDamping) << "\" armature=\"" << num(kArmArmature) << "\"/>\n";
     }
     for (std::size_t s = 0; s < link.shapes.size(); ++s) {
       const CollisionShape& shape = link.shapes[s];
@@ -165,7 +169,8 @@ std::string physics_mjcf(const PhysicsScene& scene, const MujocoOptions& options
     const PhysicsObject& obj = scene.objects[o];
     const std::vector<PartBox> boxes = decompose_into_boxes(obj.mesh, options.boxes);
     Eigen::Vector3d lo = Eigen::Vector3d::Constant(INFINITY), hi = -lo;
-    for (const PartBox& b : boxes) lo = lo.cwiseMin(b.centre - b.half_size), hi = hi.cwiseMax(b.centre + b.half_size);
+    for (const PartBox& b : boxes)
+      lo = lo.cwiseMin(b.centre - b.half_size), hi = hi.cwiseMax(b.centre + b.half_size);
     const Eigen::Vector3d origin = 0.5 * (lo + hi);
     x << "<body name=\"obj/" << o << "\" pos=\"" << vec(origin) << "\">\n<freejoint name=\"obj/"
       << o << "\"/>\n";
@@ -196,8 +201,15 @@ std::string physics_mjcf(const PhysicsScene& scene, const MujocoOptions& options
     exclude(robot.links[p[0]].name, robot.links[p[1]].name);
     const int other = p[1] == last ? p[0] : p[0] == last ? p[1] : -1;
     if (other >= 0)
-      for (int f = 0; f < fingers; ++f) exclude(robot.links[other].name, "finger_" + std::to_string(f));
+      for (int f = 0; f < fingers; ++f)
+        exclude(robot.links[other].name, "finger_" + std::to_string(f));
   }
+  // Object pairs are excluded by body (MuJoCo 2.2 filters by body pair before it looks at any
+  // geom pair; contype bits would still be tested per pair of boxes).
+  if (!options.object_object_contacts)
+    for (std::size_t a = 0; a < scene.objects.size(); ++a)
+      for (std::size_t b = a + 1; b < scene.objects.size(); ++b)
+        x << "<exclude body1=\"obj/" << a << "\" body2=\"obj/" << b << "\"/>\n";
   x << "</contact>\n<actuator>\n";
   for (const RobotJoint& j : robot.joints)
     x << "<position name=\"" << j.name << "\" joint=\"" << j.name << "\" kp=\"" << num(kArmKp)
@@ -229,7 +241,9 @@ struct MujocoExecutor::Model {
     if (m) mj_deleteModel(m);
   }
   bool is_robot(int owner) const { return owner >= 1 && owner < first_object_owner; }
-  bool is_finger(int owner) const { return owner >= first_finger_owner && owner < first_object_owner; }
+  bool is_finger(int owner) const {
+    return owner >= first_finger_owner && owner < first_object_owner;
+  }
   int object_of(int owner) const {
     if (owner < first_object_owner) return -1;
     const auto it = std::upper_bound(object_first_owner.begin(), object_first_owner.end(), owner);
@@ -260,7 +274,8 @@ MujocoExecutor::MujocoExecutor(PhysicsScene scene, MujocoOptions options)
   Model& M = *model_;
   M.m = mj_loadXML(file, vfs.get(), error, sizeof error);
   mj_deleteVFS(vfs.get());
-  if (M.m == nullptr) throw Error(std::string("MujocoExecutor: MuJoCo rejects the model: ") + error);
+  if (M.m == nullptr)
+    throw Error(std::string("MujocoExecutor: MuJoCo rejects the model: ") + error);
   M.d = mj_makeData(M.m);
 
   // Owners from the geom names.
@@ -276,7 +291,8 @@ MujocoExecutor::MujocoExecutor(PhysicsScene scene, MujocoOptions options)
     const char* n = mj_id2name(M.m, mjOBJ_GEOM, g);
     if (n && std::strncmp(n, "robot/finger_", 13) == 0) ++M.num_fingers;
   }
-  for (int f = 0; f < M.num_fingers; ++f) M.owner_name.push_back("robot/finger_" + std::to_string(f));
+  for (int f = 0; f < M.num_fingers; ++f)
+    M.owner_name.push_back("robot/finger_" + std::to_string(f));
   M.first_object_owner = int(M.owner_name.size());
   for (std::size_t o = 0; o < scene_.objects.size(); ++o) {
     const PhysicsObject& obj = scene_.objects[o];
@@ -296,7 +312,8 @@ MujocoExecutor::MujocoExecutor(PhysicsScene scene, MujocoOptions options)
       M.geom_owner[g] = link_owner.at(n.substr(6, n.rfind('/') - 6));
     } else if (n.rfind("obj/", 0) == 0) {
       const std::size_t s1 = n.find('/', 4), s2 = n.find('/', s1 + 1);
-      const int o = std::stoi(n.substr(4, s1 - 4)), label = std::stoi(n.substr(s1 + 1, s2 - s1 - 1));
+      const int o = std::stoi(n.substr(4, s1 - 4)),
+                label = std::stoi(n.substr(s1 + 1, s2 - s1 - 1));
       M.geom_owner[g] = M.object_first_owner[o] + 1 + label;
     }
   }
@@ -366,33 +383,39 @@ PhysicsOutcome MujocoExecutor::simulate(const TimedTrajectory& trajectory, const
   double approach_from = T;
   if (!trajectory.waypoint_times.empty() && options_.approach_segments > 0) {
     const int w = int(trajectory.waypoint_times.size()) - 1 - options_.approach_segments;
-    approach_from = w >= 0 ? trajectory.waypoint_times[std::size_t(w)] - trajectory.times.front()
-                           : 0.0;
+    approach_from =
+        w >= 0 ? trajectory.waypoint_times[std::size_t(w)] - trajectory.times.front() : 0.0;
   }
 
   std::unique_ptr<MujocoOffscreenRenderer> renderer;
   MujocoCamera camera;
   if (!options_.frames_dir.empty()) {
     std::filesystem::create_directories(options_.frames_dir);
-    renderer = std::make_unique<MujocoOffscreenRenderer>(m, options_.frame_width,
-                                                         options_.frame_height);
+    renderer =
+        std::make_unique<MujocoOffscreenRenderer>(m, options_.frame_width, options_.frame_height);
     const Eigen::Vector3d tool = tool_pose(robot, q_grasp, scene_.X_WB).translation();
     camera.lookat = {tool.x(), tool.y(), scene_.table.height + 0.1};
-    camera.distance = 1.1;
-    camera.azimuth_deg = 60;
-    camera.elevation_deg = -25;
+    // From across the table (the robot stands at its near, −y, edge), a little to the side.
+    camera.distance = 0.75;
+    camera.azimuth_deg = -60;
+    camera.elevation_deg = -20;
   }
   double next_frame = 0;
 
   std::set<std::pair<int, int>> active, now;
   const std::size_t kMaxLog = 2000;
   const auto phase_of = [&](double t) {
-    return t < t_approach ? "settle" : t < t_dwell ? "approach" : t < t_close ? "settle"
-           : t < t_lift ? "close" : t < t_hold ? "lift" : "hold";
+    return t < t_approach ? "settle"
+           : t < t_dwell  ? "approach"
+           : t < t_close  ? "settle"
+           : t < t_lift   ? "close"
+           : t < t_hold   ? "lift"
+                          : "hold";
   };
   std::vector<double> ctrl_q(std::size_t(robot.dof()));
   std::vector<double> z_at_lift(scene_.objects.size(), 0.0);  // centres of mass as the lift starts
-  const int target = target_object >= 0 && target_object < int(scene_.objects.size()) ? target_object : -1;
+  const int target =
+      target_object >= 0 && target_object < int(scene_.objects.size()) ? target_object : -1;
   const int steps = int(std::ceil(t_end / options_.timestep));
   for (int step = 0; step <= steps; ++step) {
     const double t = d->time;
@@ -418,8 +441,8 @@ PhysicsOutcome MujocoExecutor::simulate(const TimedTrajectory& trajectory, const
       if (finger_on_target) continue;
       out.outcome = "collided";
       out.collision_time_s = t - t_approach;
-      out.detail = M.owner_name[a] + " vs " + M.owner_name[b] + " at t = " +
-                   seconds_text(out.collision_time_s) + " s of the trajectory";
+      out.detail = M.owner_name[a] + " vs " + M.owner_name[b] +
+                   " at t = " + seconds_text(out.collision_time_s) + " s of the trajectory";
       break;
     }
     active.swap(now);
@@ -454,13 +477,19 @@ PhysicsOutcome MujocoExecutor::simulate(const TimedTrajectory& trajectory, const
       ctrl_q = lift_path.back();
     }
     if (t < t_lift && t + options_.timestep >= t_lift)
-      for (std::size_t o = 0; o < z_at_lift.size(); ++o) z_at_lift[o] = d->xipos[3 * M.object_body[o] + 2];
+      for (std::size_t o = 0; o < z_at_lift.size(); ++o)
+        z_at_lift[o] = d->xipos[3 * M.object_body[o] + 2];
     // Servo targets lead by (damping / kp) · q̇_ref, so the damping does not make them lag.
     for (int i = 0; i < robot.dof(); ++i) d->ctrl[i] = ctrl_q[i] + kArmDamping / kArmKp * qd[i];
-    const double finger_target = t < t_lift - options_.close_time ? finger_open : finger_closed;
+    // Closing, the servos aim past the closed stop by force / kp, so a finger stopped by the
+    // object anywhere in its travel pushes at the force limit (a thin handle too).
+    const double finger_target = t < t_lift - options_.close_time
+                                     ? finger_open
+                                     : finger_closed + options_.finger_force / kFingerKp;
     for (int f = 0; f < M.num_fingers; ++f) d->ctrl[robot.dof() + f] = finger_target;
     // Gravity and Coriolis compensation of the robot, as its controller does.
-    for (int i = 0; i < robot.dof(); ++i) d->qfrc_applied[M.arm_dof[i]] = d->qfrc_bias[M.arm_dof[i]];
+    for (int i = 0; i < robot.dof(); ++i)
+      d->qfrc_applied[M.arm_dof[i]] = d->qfrc_bias[M.arm_dof[i]];
     for (int f = 0; f < M.num_fingers; ++f)
       d->qfrc_applied[M.finger_dof[f]] = d->qfrc_bias[M.finger_dof[f]];
     mj_step2(m, d);
@@ -484,14 +513,16 @@ PhysicsOutcome MujocoExecutor::simulate(const TimedTrajectory& trajectory, const
     }
     int grasped = -1;
     for (std::size_t o = 0; o < touched.size(); ++o)
-      if (!touched[o].empty() && (grasped < 0 || touched[o].size() > touched[std::size_t(grasped)].size()))
+      if (!touched[o].empty() &&
+          (grasped < 0 || touched[o].size() > touched[std::size_t(grasped)].size()))
         grasped = int(o);
     out.grasped_object = grasped;
     const int judged = grasped >= 0 ? grasped : target;
     if (judged >= 0) {
       const int body = M.object_body[std::size_t(judged)];
       Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-      X.translation() = Eigen::Vector3d(d->xpos[3 * body], d->xpos[3 * body + 1], d->xpos[3 * body + 2]);
+      X.translation() =
+          Eigen::Vector3d(d->xpos[3 * body], d->xpos[3 * body + 1], d->xpos[3 * body + 2]);
       X.linear() = Eigen::Quaterniond(d->xquat[4 * body], d->xquat[4 * body + 1],
                                       d->xquat[4 * body + 2], d->xquat[4 * body + 3])
                        .toRotationMatrix();
@@ -499,18 +530,20 @@ PhysicsOutcome MujocoExecutor::simulate(const TimedTrajectory& trajectory, const
     }
     if (grasped < 0) {
       out.outcome = "dropped";
-      out.detail = "the fingers touch nothing after the " + seconds_text(options_.hold_time) + " s hold";
+      out.detail =
+          "the fingers touch nothing after the " + seconds_text(options_.hold_time) + " s hold";
     } else {
       const PhysicsObject& obj = scene_.objects[std::size_t(grasped)];
       const double z_end = d->xipos[3 * M.object_body[std::size_t(grasped)] + 2];
       const double z0 = z_at_lift[std::size_t(grasped)];
       out.object_rise_m = z_end - z0;
       for (int p : parts[std::size_t(grasped)])
-        out.touched_parts.push_back(p >= 0 && p < int(obj.parts.size()) ? obj.parts[std::size_t(p)] : "(no part)");
+        out.touched_parts.push_back(p >= 0 && p < int(obj.parts.size()) ? obj.parts[std::size_t(p)]
+                                                                        : "(no part)");
       const bool lifted = out.object_rise_m >= options_.lifted_fraction * options_.lift_height;
       const bool on_part = obj.category == task.category &&
-                           std::find(out.touched_parts.begin(), out.touched_parts.end(), task.part) !=
-                               out.touched_parts.end();
+                           std::find(out.touched_parts.begin(), out.touched_parts.end(),
+                                     task.part) != out.touched_parts.end();
       char rise[64];
       std::snprintf(rise, sizeof rise, "%.3f m", out.object_rise_m);
       if (!lifted) {
@@ -519,13 +552,14 @@ PhysicsOutcome MujocoExecutor::simulate(const TimedTrajectory& trajectory, const
                      num(options_.lift_height) + " m";
       } else if (!on_part) {
         out.outcome = "wrong_part";
-        out.detail = obj.category != task.category
-                         ? "lifted the " + obj.name + ", a " + obj.category + ", not a " + task.category
-                         : "lifted the " + obj.name + " but the fingers do not touch its " + task.part;
+        out.detail =
+            obj.category != task.category
+                ? "lifted the " + obj.name + ", a " + obj.category + ", not a " + task.category
+                : "lifted the " + obj.name + " but the fingers do not touch its " + task.part;
       } else {
         out.outcome = "success";
-        out.detail = "lifted the " + obj.name + " by its " + task.part + " (" + rise + ") and held it " +
-                     seconds_text(options_.hold_time) + " s";
+        out.detail = "lifted the " + obj.name + " by its " + task.part + " (" + rise +
+                     ") and held it " + seconds_text(options_.hold_time) + " s";
       }
     }
   }

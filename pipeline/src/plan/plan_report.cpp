@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "partgrasp/engine/atomic_file.hpp"
+#include "partgrasp/engine/file_bytes.hpp"
 #include "partgrasp/engine/preview.hpp"
 #include "partgrasp/pipeline/motion/kinematics.hpp"
 #include "partgrasp/pipeline/plan/viewer_page.hpp"
@@ -256,7 +257,8 @@ std::string pipeline_result_json(const PipelineResult& r, const PipelineOptions&
       {"motion", motion},
       {"robot", {{"name", r.robot.name}, {"X_WB", matrix_row_major(r.X_WB)}, {"start", r.start}}},
       {"execution", execution},
-      {"physics_success", r.physics ? nlohmann::json(r.physics->success()) : nlohmann::json(nullptr)},
+      {"physics_success",
+       r.physics ? nlohmann::json(r.physics->success()) : nlohmann::json(nullptr)},
       {"physics", physics},
       {"times_s", times_json(r.times)}};
   return j.dump(2) + "\n";
@@ -313,7 +315,11 @@ std::vector<std::filesystem::path> write_plan_outputs(const std::filesystem::pat
     written.push_back(dir / "physics.png");
   }
   if (viewer_available()) {
-    write_viewer_page(dir / "plan.html", make_viewer_scene(r));
+    ViewerScene scene = make_viewer_scene(r);
+    if (r.physics && !r.physics->frames.empty())
+      scene.images.push_back({"MuJoCo: " + r.physics->outcome + " - " + r.physics->detail,
+                              read_file_bytes(dir / "physics.png")});
+    write_viewer_page(dir / "plan.html", scene);
     written.push_back(dir / "plan.html");
   }
   return written;

@@ -427,6 +427,17 @@ std::string viewer_page_html(const ViewerScene& scene) {
   page +=
       "<noscript>This page shows a partgrasp plan in 3-D; it needs JavaScript and "
       "WebGL.</noscript>\n";
+  if (!scene.images.empty()) {
+    page +=
+        "<div id=\"partgrasp-images\" style=\"position:fixed;right:8px;bottom:8px;z-index:10;"
+        "max-width:45vw;background:rgba(255,255,255,0.92);padding:6px;font:12px sans-serif\">\n";
+    for (const ViewerImage& image : scene.images)
+      page += "<figure style=\"margin:0\"><img alt=\"" + html_escaped(image.caption) +
+              "\" style=\"max-width:100%\" src=\"data:image/png;base64," +
+              base64(std::vector<std::uint8_t>(image.png.begin(), image.png.end())) +
+              "\"><figcaption>" + html_escaped(image.caption) + "</figcaption></figure>\n";
+    page += "</div>\n";
+  }
   page += "<script id=\"partgrasp-scene\" type=\"application/json\">";
   page += json;
   page += "</script>\n<script>\n";

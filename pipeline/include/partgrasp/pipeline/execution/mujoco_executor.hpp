@@ -58,22 +58,27 @@ PhysicsScene make_physics_scene(const Scene& scene, const std::filesystem::path&
                                 const RobotModel& robot, const Eigen::Isometry3d& X_WB);
 
 struct MujocoOptions {
-  double timestep = 0.002;         // s
-  double object_density = 700;     // kg/m³ (the boxes are solid; a mug's walls come out ~0.2 kg)
-  double finger_force = 40;        // N, each finger's force limit when closing
-  double finger_friction = 1.0;    // sliding friction of the finger pads (rubber)
-  double object_friction = 0.6;    // objects and table
-  double lift_height = 0.10;       // m
-  double lift_time = 1.5;          // s
-  double hold_time = 2.0;          // s
-  double close_time = 0.8;         // s, the fingers' closing
-  double settle_time = 0.3;        // s, before the motion and after it
+  double timestep = 0.002;       // s
+  double object_density = 700;   // kg/m³ (the boxes are solid; a mug's walls come out ~0.2 kg)
+  double finger_force = 40;      // N, each finger's force limit when closing
+  double finger_friction = 1.0;  // sliding friction of the finger pads (rubber)
+  double object_friction = 0.6;  // objects and table
+  double lift_height = 0.10;     // m
+  double lift_time = 1.5;        // s
+  double hold_time = 2.0;        // s
+  double close_time = 0.8;       // s, the fingers' closing
+  double settle_time = 0.3;      // s, before the motion and after it
   // Held means the object's centre of mass rose at least this fraction of lift_height.
   double lifted_fraction = 0.8;
   // The last `approach_segments` waypoint segments may let the fingers touch the target object
   // (as SimulatedExecutorOptions::approach_segments).
   int approach_segments = 1;
   BoxDecompositionOptions boxes;
+  // Contacts between two objects. Off by default: MuJoCo 2.2 has no mid-phase, so two objects
+  // whose bounding spheres overlap (a hammer beside a cup) cost one test per pair of their boxes
+  // per step, and the scenes' objects stand apart (they touch only when the gripper pushes
+  // one into another). Objects always collide with the table and the robot.
+  bool object_object_contacts = false;
   // Offscreen frames of the run (MuJoCo's renderer over EGL), written as frame_NNNN.png into
   // frames_dir every frame_period seconds of simulated time; empty: no frames.
   std::filesystem::path frames_dir;
@@ -91,14 +96,14 @@ struct PhysicsOutcome {
   std::string outcome;  // success, wrong_part, slipped, dropped, collided
   std::string detail;   // a sentence for people
   double collision_time_s = -1;
-  int grasped_object = -1;                        // index into PhysicsScene::objects, -1 none
-  std::vector<std::string> touched_parts;         // parts of it the fingers touch at the end
-  double object_rise_m = 0;                       // its centre of mass, end of hold − before lift
+  int grasped_object = -1;                 // index into PhysicsScene::objects, -1 none
+  std::vector<std::string> touched_parts;  // parts of it the fingers touch at the end
+  double object_rise_m = 0;                // its centre of mass, end of hold − before lift
   Eigen::Isometry3d X_WO_final = Eigen::Isometry3d::Identity();  // its (or the target's) pose
-  std::vector<ContactEvent> contacts;             // contact onsets, in time order (capped)
-  double simulated_s = 0, wall_s = 0;             // simulated time and the seconds it took
+  std::vector<ContactEvent> contacts;  // contact onsets, in time order (capped)
+  double simulated_s = 0, wall_s = 0;  // simulated time and the seconds it took
   std::string warnings;  // MuJoCo's warnings (contacts dropped for lack of room), "" if none
-  std::vector<std::filesystem::path> frames;      // PNG frames written
+  std::vector<std::filesystem::path> frames;  // PNG frames written
   bool success() const { return outcome == "success"; }
 };
 
@@ -117,6 +122,9 @@ class MujocoExecutor : public Executor {
 
   // Plays `trajectory` (its last sample is the grasp pose) for `task`. `target_object` indexes
   // the scene's objects (-1: any object may touch the fingers during the final approach).
+  // Each run starts from the scene's initial state; one executor runs one simulation at a time
+  // (it owns one mjData), separate executors may run in parallel. Throws InvalidInput for a
+  // trajectory that validate() refuses or whose joints are not the robot's.
   PhysicsOutcome simulate(const TimedTrajectory& trajectory, const GraspTask& task,
                           int target_object);
   // simulate(), as an ExecutionResult: failure_cause is the outcome unless it is success.

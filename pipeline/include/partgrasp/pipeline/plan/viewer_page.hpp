@@ -60,6 +60,12 @@ struct ViewerLegendEntry {
   std::array<std::uint8_t, 3> rgb{0, 0, 0};
 };
 
+// A picture shown in a panel over the 3-D view (e.g. frames of the physics run), as PNG bytes.
+struct ViewerImage {
+  std::string caption;
+  std::string png;
+};
+
 struct ViewerScene {
   std::string title;
   std::vector<ViewerPoints> clouds;
@@ -72,6 +78,8 @@ struct ViewerScene {
   // Empty: no arm drawn. One waypoint: the arm at that pose, no slider.
   std::vector<ViewerPathPoint> path;
   std::vector<ViewerLegendEntry> legend;  // part name -> colour
+  // Drawn by the page itself (HTML, not the 3-D viewer) in the bottom-right corner.
+  std::vector<ViewerImage> images;
   // A fixed view {eye, target, up} (tests, docs); without it the viewer fits the bounds.
   std::optional<std::array<Eigen::Vector3d, 3>> camera_eye_target_up;
 };
