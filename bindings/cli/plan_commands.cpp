@@ -49,7 +49,7 @@ struct PlanCommands::State {
   int scenes = 6, train_per_category = 10;
   std::vector<double> levels = {0.25, 0.5, 0.75, 1.0};
   std::uint64_t seed = 0;
-  std::string json, markdown, plot;
+  std::string json, markdown, plot, physics_frames;
 };
 
 namespace {
@@ -216,6 +216,13 @@ int run_eval_grasps(const PlanCommands::State& s) {
   o.train_per_category = s.train_per_category;
   o.pipeline = pipeline_options(s);  // completeness and the filter are set per trial
   o.physics = s.executor == "mujoco";
+  if (!s.physics_frames.empty()) {
+    if (!o.physics) throw InvalidInput("eval grasps: --physics-frames needs --executor mujoco");
+    o.physics_options.frames_dir = s.physics_frames;
+    o.physics_options.frame_width = 400;
+    o.physics_options.frame_height = 300;
+    o.physics_options.frame_period = 0.25;
+  }
   o.progress = progress_line("trials");
   const GraspEvalResult r = evaluate_grasps(o);
   if (!s.plot.empty()) write_png(s.plot, grasp_eval_plot(o, r));
@@ -294,6 +301,8 @@ void PlanCommands::add_to(CLI::App& app) {
   s.eval_grasps->add_option("--plot", s.plot, "Write the successes and failures as a PNG plot");
   add_category_tolerance(s.eval_grasps, s.category_tolerance);
   add_executor(s.eval_grasps, s.executor);
+  s.eval_grasps->add_option("--physics-frames", s.physics_frames,
+                            "With --executor mujoco: write each trial's frames under this folder");
   s.query.add_to(s.eval_grasps);
 }
 

@@ -144,6 +144,11 @@ string(JSON v GET "${j}" trials 0 physics_success)
 if(NOT v STREQUAL "null" AND NOT v STREQUAL "")
   message(FATAL_ERROR "eval grasps without --executor mujoco: physics_success is ${v}")
 endif()
+run("physics frames without mujoco" 3 eval grasps --tasks cup:handle --scenes 1 --completeness 1
+    --physics-frames ${W}/frames --json ${W}/none.json)
+if(NOT err MATCHES "--physics-frames needs --executor mujoco")
+  message(FATAL_ERROR "physics frames without mujoco: ${err}")
+endif()
 # With --executor mujoco every planned trial also has the physics verdict (scene 1 of seed 0
 # plans with the filter on).
 run("eval grasps mujoco" 0 eval grasps --tasks cup:handle --scenes 2 --completeness 1

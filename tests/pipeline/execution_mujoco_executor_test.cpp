@@ -190,6 +190,7 @@ TEST(MujocoExecutor, LiftsACubeGraspedAcrossItsFaces) {
   EXPECT_EQ(out.grasped_object, 0);
   EXPECT_GE(out.object_rise_m, 0.08);
   EXPECT_LE(out.object_rise_m, 0.12);
+  EXPECT_NEAR(out.hand_rise_m, 0.10, 0.005);  // the arm tracks the lift
   ASSERT_EQ(out.touched_parts.size(), 1u);
   EXPECT_EQ(out.touched_parts[0], "body");
   EXPECT_NEAR(out.X_WO_final.translation().z(), kTable + 0.025 + 0.1, 0.02);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <map>
 #include <sstream>
@@ -75,6 +76,17 @@ std::vector<Group> groups(const GraspEvalOptions& o, const GraspEvalResult& r) {
         }
       }
   return out;
+}
+
+// The physics options of one trial: frames (when asked for) in a folder of their own,
+// "<category>_scene<k>_<completeness %>_filter-on|off".
+MujocoOptions trial_physics_options(const GraspEvalOptions& o, const GraspTrial& t) {
+  MujocoOptions mo = o.physics_options;
+  if (!mo.frames_dir.empty())
+    mo.frames_dir /= t.category + "_scene" + std::to_string(t.scene) + "_" +
+                     std::to_string(int(std::lround(100 * t.completeness))) + "_filter-" +
+                     (t.viewpoint_filter ? "on" : "off");
+  return mo;
 }
 
 std::vector<std::string> causes(const GraspEvalResult& r) {
@@ -162,11 +174,12 @@ GraspEvalResult evaluate_grasps(const GraspEvalOptions& options) {
           t.detail = r.detail;
           t.times = r.times;
           if (options.physics)
-            if (const auto p = physics_check(r, scene, ".", options.physics_options)) {
+            if (const auto p = physics_check(r, scene, ".", trial_physics_options(options, t))) {
               t.physics_success = p->success();
               t.physics_outcome = p->outcome;
               t.physics_detail = p->detail;
               t.physics_wall_s = p->wall_s;
+              t.physics_object_rise_m = p->object_rise_m;
             }
           result.trials.push_back(std::move(t));
           if (options.progress) options.progress(++done, total);
@@ -201,6 +214,7 @@ std::string grasp_eval_json(const GraspEvalOptions& o, const GraspEvalResult& r)
          {"physics_detail",
           t.physics_success ? nlohmann::json(t.physics_detail) : nlohmann::json(nullptr)},
          {"physics_wall_s", t.physics_wall_s},
+         {"physics_object_rise_m", t.physics_object_rise_m},
          {"planning_time_s", t.times.planning},
          {"total_time_s", t.times.total}});
   }

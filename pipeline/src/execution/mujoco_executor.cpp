@@ -414,6 +414,8 @@ PhysicsOutcome MujocoExecutor::simulate(const TimedTrajectory& trajectory, const
   };
   std::vector<double> ctrl_q(std::size_t(robot.dof()));
   std::vector<double> z_at_lift(scene_.objects.size(), 0.0);  // centres of mass as the lift starts
+  const int tool_site = mj_name2id(m, mjOBJ_SITE, "tool");
+  double tool_z_at_lift = d->site_xpos[3 * tool_site + 2];
   const int target =
       target_object >= 0 && target_object < int(scene_.objects.size()) ? target_object : -1;
   const int steps = int(std::ceil(t_end / options_.timestep));
@@ -476,9 +478,11 @@ PhysicsOutcome MujocoExecutor::simulate(const TimedTrajectory& trajectory, const
     } else {
       ctrl_q = lift_path.back();
     }
-    if (t < t_lift && t + options_.timestep >= t_lift)
+    if (t < t_lift && t + options_.timestep >= t_lift) {
       for (std::size_t o = 0; o < z_at_lift.size(); ++o)
         z_at_lift[o] = d->xipos[3 * M.object_body[o] + 2];
+      tool_z_at_lift = d->site_xpos[3 * tool_site + 2];
+    }
     // Servo targets lead by (damping / kp) · q̇_ref, so the damping does not make them lag.
     for (int i = 0; i < robot.dof(); ++i) d->ctrl[i] = ctrl_q[i] + kArmDamping / kArmKp * qd[i];
     // Closing, the servos aim past the closed stop by force / kp, so a finger stopped by the
@@ -495,6 +499,7 @@ PhysicsOutcome MujocoExecutor::simulate(const TimedTrajectory& trajectory, const
     mj_step2(m, d);
   }
   out.simulated_s = d->time;
+  if (out.outcome.empty()) out.hand_rise_m = d->site_xpos[3 * tool_site + 2] - tool_z_at_lift;
   if (d->warning[mjWARN_CNSTRFULL].number > 0 || d->warning[mjWARN_CONTACTFULL].number > 0)
     out.warnings = "MuJoCo ran out of room for contacts (njmax/nconmax) " +
                    std::to_string(d->warning[mjWARN_CNSTRFULL].number +
@@ -540,7 +545,13 @@ PhysicsOutcome MujocoExecutor::simulate(const TimedTrajectory& trajectory, const
       for (int p : parts[std::size_t(grasped)])
         out.touched_parts.push_back(p >= 0 && p < int(obj.parts.size()) ? obj.parts[std::size_t(p)]
                                                                         : "(no part)");
-      const bool lifted = out.object_rise_m >= options_.lifted_fraction * options_.lift_height;
+      // Lifted: off the table and risen by the fraction (a pan held far out on its handle tilts
+      // a few degrees in the soft pads, so its centre of mass rises less than the hand).
+      bool on_table = false;
+      for (const auto& [a, b] : active)
+        on_table = on_table || (a == 0 && M.object_of(b) == grasped);
+      const bool lifted =
+          !on_table && out.object_rise_m >= options_.lifted_fraction * options_.lift_height;
       const bool on_part = obj.category == task.category &&
                            std::find(out.touched_parts.begin(), out.touched_parts.end(),
                                      task.part) != out.touched_parts.end();
@@ -549,7 +560,8 @@ PhysicsOutcome MujocoExecutor::simulate(const TimedTrajectory& trajectory, const
       if (!lifted) {
         out.outcome = "slipped";
         out.detail = "the fingers hold the " + obj.name + " but it rose only " + rise + " of " +
-                     num(options_.lift_height) + " m";
+                     num(options_.lift_height) + " m" +
+                     (on_table ? " and still touches the table" : "");
       } else if (!on_part) {
         out.outcome = "wrong_part";
         out.detail =

@@ -226,6 +226,7 @@ std::string pipeline_result_json(const PipelineResult& r, const PipelineOptions&
                {"grasped_object", p.grasped_object},
                {"touched_parts", p.touched_parts},
                {"object_rise_m", p.object_rise_m},
+               {"hand_rise_m", p.hand_rise_m},
                {"X_WO_final", matrix_row_major(p.X_WO_final)},
                {"collision_time_s", p.collision_time_s < 0 ? nlohmann::json(nullptr)
                                                            : nlohmann::json(p.collision_time_s)},

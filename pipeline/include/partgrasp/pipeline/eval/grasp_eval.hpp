@@ -29,7 +29,8 @@ struct GraspEvalOptions {
   PipelineOptions
       pipeline;  // the base options of every trial (filter and completeness set per trial)
   // Also judge every planned trial by physics (plan/physics_check.hpp, MuJoCo), beside the
-  // paper's criterion.
+  // paper's criterion. With physics_options.frames_dir set, each trial's frames go into a
+  // folder of it named "<category>_scene<k>_<completeness %>_filter-on|off".
   bool physics = false;
   MujocoOptions physics_options;
   std::function<void(int done, int total)> progress;
@@ -49,7 +50,7 @@ struct GraspTrial {
   // (physics off, or nothing was planned), and its outcome and seconds.
   std::optional<bool> physics_success;
   std::string physics_outcome, physics_detail;
-  double physics_wall_s = 0;
+  double physics_wall_s = 0, physics_object_rise_m = 0;
   // times.planning: clusters → motion plan (the JSON's planning_time_s); times.scan: the scene's
   // one simulated scan, prorated by the frames this trial used.
   PipelineTimes times;

@@ -15,7 +15,8 @@
 //   wrong_part  held and lifted, but the fingers touch no box of that part (or the object is of
 //               another category);
 //   slipped     the fingers still touch the object after the hold, but it did not come up with
-//               the hand (it slid or turned in the fingers);
+//               the hand (it still touches the table, or rose less than half the lift: it slid
+//               or turned in the fingers);
 //   dropped     the fingers touch nothing after the hold (closed on air, or lost the object);
 //   collided    during the motion the arm touched the table, an object, or itself, or a finger
 //               touched something before the final approach (the contact log says what, when).
@@ -68,8 +69,8 @@ struct MujocoOptions {
   double hold_time = 2.0;        // s
   double close_time = 0.8;       // s, the fingers' closing
   double settle_time = 0.3;      // s, before the motion and after it
-  // Held means the object's centre of mass rose at least this fraction of lift_height.
-  double lifted_fraction = 0.8;
+  // Lifted means off the table, its centre of mass risen at least this fraction of lift_height.
+  double lifted_fraction = 0.5;
   // The last `approach_segments` waypoint segments may let the fingers touch the target object
   // (as SimulatedExecutorOptions::approach_segments).
   int approach_segments = 1;
@@ -99,6 +100,7 @@ struct PhysicsOutcome {
   int grasped_object = -1;                 // index into PhysicsScene::objects, -1 none
   std::vector<std::string> touched_parts;  // parts of it the fingers touch at the end
   double object_rise_m = 0;                // its centre of mass, end of hold − before lift
+  double hand_rise_m = 0;  // the tool frame's, likewise (lift_height when the arm tracks)
   Eigen::Isometry3d X_WO_final = Eigen::Isometry3d::Identity();  // its (or the target's) pose
   std::vector<ContactEvent> contacts;  // contact onsets, in time order (capped)
   double simulated_s = 0, wall_s = 0;  // simulated time and the seconds it took
