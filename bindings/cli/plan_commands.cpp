@@ -113,6 +113,7 @@ int report(const PipelineResult& r, const PipelineOptions& o, const std::string&
     const PhysicsOutcome& p = *r.physics;
     std::printf("physics (MuJoCo, %.1f s simulated in %.1f s): %s: %s\n", p.simulated_s, p.wall_s,
                 p.outcome.c_str(), p.detail.c_str());
+    if (!p.warnings.empty()) std::printf("physics warning: %s\n", p.warnings.c_str());
     std::printf("paper's criterion: %s\n", r.success() ? "success" : r.failure_cause.c_str());
     if (p.success()) return 0;
     std::fprintf(stderr, "partgrasp: the physics check failed: %s: %s\n", p.outcome.c_str(),

@@ -391,8 +391,13 @@ PhysicsOutcome MujocoExecutor::simulate(const TimedTrajectory& trajectory, const
   MujocoCamera camera;
   if (!options_.frames_dir.empty()) {
     std::filesystem::create_directories(options_.frames_dir);
-    renderer =
-        std::make_unique<MujocoOffscreenRenderer>(m, options_.frame_width, options_.frame_height);
+    // Without EGL (or MuJoCo's renderer on it) the run goes on without frames and says why.
+    try {
+      renderer =
+          std::make_unique<MujocoOffscreenRenderer>(m, options_.frame_width, options_.frame_height);
+    } catch (const Unavailable& e) {
+      out.warnings = std::string("no frames: ") + e.what();
+    }
     const Eigen::Vector3d tool = tool_pose(robot, q_grasp, scene_.X_WB).translation();
     camera.lookat = {tool.x(), tool.y(), scene_.table.height + 0.1};
     // From across the table (the robot stands at its near, −y, edge), a little to the side.
@@ -501,10 +506,11 @@ PhysicsOutcome MujocoExecutor::simulate(const TimedTrajectory& trajectory, const
   out.simulated_s = d->time;
   if (out.outcome.empty()) out.hand_rise_m = d->site_xpos[3 * tool_site + 2] - tool_z_at_lift;
   if (d->warning[mjWARN_CNSTRFULL].number > 0 || d->warning[mjWARN_CONTACTFULL].number > 0)
-    out.warnings = "MuJoCo ran out of room for contacts (njmax/nconmax) " +
-                   std::to_string(d->warning[mjWARN_CNSTRFULL].number +
-                                  d->warning[mjWARN_CONTACTFULL].number) +
-                   " times: some contacts were dropped";
+    out.warnings += std::string(out.warnings.empty() ? "" : "; ") +
+                    "MuJoCo ran out of room for contacts (njmax/nconmax) " +
+                    std::to_string(d->warning[mjWARN_CNSTRFULL].number +
+                                   d->warning[mjWARN_CONTACTFULL].number) +
+                    " times: some contacts were dropped";
 
   if (out.outcome.empty()) {
     // The verdict after the hold: what the fingers touch.

@@ -294,14 +294,16 @@ MujocoOffscreenRenderer::MujocoOffscreenRenderer(const mjModel* m, int width, in
     if (context_.currentBuffer != mjFB_OFFSCREEN)
       throw Unavailable("mujoco_render: MuJoCo could not select its offscreen framebuffer");
     mjr_getError();  // clears what GL recorded while MuJoCo probed the (absent) window buffer
-  } catch (...) {
+  } catch (const Error& e) {
     // The destructor does not run for a constructor that throws.
     if (context_made_) {
       const EglState::Current current(*egl_);
       mjr_freeContext(&context_);
     }
     if (scene_made_) mjv_freeScene(&scene_);
-    throw;
+    if (dynamic_cast<const Unavailable*>(&e) != nullptr) throw;
+    // MuJoCo's own errors (its renderer cannot start on this context) mean no frames here.
+    throw Unavailable(std::string("mujoco_render: ") + e.what());
   }
 }
 

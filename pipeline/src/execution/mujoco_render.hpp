@@ -34,7 +34,8 @@ class MujocoOffscreenRenderer {
   // visual/global offwidth / offheight (MuJoCo's offscreen framebuffer has that size), or when
   // PARTGRASP_EGL_PLATFORM holds something else; Unavailable naming the failing EGL call and its
   // error code for each platform tried when no context can be made, or MuJoCo's message when its
-  // renderer cannot start on the context.
+  // renderer cannot start on the context (mujoco_errors.hpp turns MuJoCo's errors into Error;
+  // the constructor reports them as Unavailable).
   MujocoOffscreenRenderer(const mjModel* m, int width, int height);
   // Frees MuJoCo's scene and GL resources and the EGL context.
   ~MujocoOffscreenRenderer();
@@ -48,7 +49,7 @@ class MujocoOffscreenRenderer {
   // from `camera`: row 0 is the top of the picture. Makes this renderer's context current for
   // the call and restores whatever context was current before. `d` must belong to the model
   // given to the constructor; run mj_forward (or mj_step) first so its poses are current.
-  // Throws Unavailable when EGL or GL fails.
+  // Throws Unavailable when EGL or GL fails, Error("MuJoCo: ...") when MuJoCo reports one.
   RgbImage render(const mjData* d, const MujocoCamera& camera);
 
  private:

@@ -81,7 +81,8 @@ struct MujocoOptions {
   // one into another). Objects always collide with the table and the robot.
   bool object_object_contacts = false;
   // Offscreen frames of the run (MuJoCo's renderer over EGL), written as frame_NNNN.png into
-  // frames_dir every frame_period seconds of simulated time; empty: no frames.
+  // frames_dir every frame_period seconds of simulated time; empty: no frames. Without EGL the
+  // run goes on without frames (PhysicsOutcome::warnings says why).
   std::filesystem::path frames_dir;
   double frame_period = 0.1;
   int frame_width = 640, frame_height = 480;
@@ -104,7 +105,9 @@ struct PhysicsOutcome {
   Eigen::Isometry3d X_WO_final = Eigen::Isometry3d::Identity();  // its (or the target's) pose
   std::vector<ContactEvent> contacts;  // contact onsets, in time order (capped)
   double simulated_s = 0, wall_s = 0;  // simulated time and the seconds it took
-  std::string warnings;  // MuJoCo's warnings (contacts dropped for lack of room), "" if none
+  // "" or what went wrong without failing the run: MuJoCo dropped contacts for lack of room, or
+  // frames were asked for but EGL is unavailable ("no frames: <why>").
+  std::string warnings;
   std::vector<std::filesystem::path> frames;  // PNG frames written
   bool success() const { return outcome == "success"; }
 };
