@@ -193,7 +193,8 @@ TEST(MujocoExecutor, LiftsACubeGraspedAcrossItsFaces) {
   EXPECT_NEAR(out.hand_rise_m, 0.10, 0.005);  // the arm tracks the lift
   ASSERT_EQ(out.touched_parts.size(), 1u);
   EXPECT_EQ(out.touched_parts[0], "body");
-  EXPECT_NEAR(out.X_WO_final.translation().z(), kTable + 0.025 + 0.1, 0.02);
+  // The cube's frame (its mesh is given in W) rose with it.
+  EXPECT_NEAR(out.X_WO_final.translation().z(), 0.1, 0.02);
   EXPECT_GT(out.simulated_s, t.duration() + 2.0);
   // The fingers' contacts with the cube are in the log, during the close.
   bool finger_contact = false;
@@ -212,7 +213,7 @@ TEST(MujocoExecutor, JawsClosingInTheAirDropNothing) {
   EXPECT_EQ(out.outcome, "dropped") << out.detail;
   EXPECT_EQ(out.grasped_object, -1);
   // The cube stayed where it was.
-  EXPECT_NEAR(out.X_WO_final.translation().z(), kTable + 0.025, 0.005);
+  EXPECT_LE(out.X_WO_final.translation().norm(), 0.002);
 }
 
 TEST(MujocoExecutor, APathThroughTheTableCollides) {
@@ -268,6 +269,96 @@ TEST(MujocoExecutor, SameRunSameBits) {
       EXPECT_EQ(o->contacts[i].a + o->contacts[i].b, a.contacts[i].a + a.contacts[i].b);
     }
   }
+}
+
+// A scene of generated objects on the bench's table, built as the pipeline builds it.
+PhysicsScene family_scene(const Bench& bench, const std::vector<SceneObject>& objects) {
+  Scene scene;
+  scene.table.height = kTable;
+  scene.table.size = {0.8, 0.6};
+  scene.objects = objects;
+  return make_physics_scene(scene, ".", bench.robot, bench.X_WB);
+}
+
+SceneObject family(const std::string& name, const std::string& category, std::uint64_t seed,
+                   const Eigen::Vector3d& p_W, double yaw) {
+  SceneObject o;
+  o.name = name;
+  o.category = o.family = category;
+  o.seed = seed;
+  o.parts = synth_parts(category);
+  o.X_WO.translation() = p_W;
+  o.X_WO.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  return o;
+}
+
+TEST(MujocoExecutor, GeneratedObjectsAreBuiltFromTheirPiecesAndRestStill) {
+  const Bench bench;
+  const PhysicsScene scene =
+      family_scene(bench, {family("cup_1", "cup", 4, {0.12, 0.05, kTable}, 0.7),
+                           family("pan_1", "pan", 2, {-0.15, 0.08, kTable}, -0.4)});
+  ASSERT_FALSE(scene.objects[0].pieces.empty());
+  // The family's pieces (capsule chains for the handle), not voxel boxes, unless asked.
+  EXPECT_NE(physics_mjcf(scene).find("type=\"capsule\""), std::string::npos);
+  MujocoOptions boxes_only;
+  boxes_only.family_pieces = false;
+  EXPECT_EQ(physics_mjcf(scene, boxes_only).find("type=\"capsule\""), std::string::npos);
+
+  // The arm closes its jaws high above the table: nothing is touched, and the objects stand
+  // where they were put through the whole run (settle, approach, close, lift, hold).
+  MujocoExecutor ex(scene);
+  const TimedTrajectory t = bench.top_down({0.1, -0.2, kTable + 0.3});
+  for (int target = 0; target < 2; ++target) {
+    const PhysicsOutcome out = ex.simulate(t, {"cup", "handle"}, target);
+    EXPECT_EQ(out.outcome, "dropped") << out.detail;
+    const Eigen::Isometry3d& X0 = scene.objects[std::size_t(target)].X_WO;
+    EXPECT_LE((out.X_WO_final.translation() - X0.translation()).norm(), 0.002)
+        << scene.objects[std::size_t(target)].name;
+    const double turned =
+        Eigen::AngleAxisd(out.X_WO_final.linear() * X0.linear().transpose()).angle();
+    EXPECT_LE(turned, 0.02) << scene.objects[std::size_t(target)].name;
+  }
+}
+
+TEST(MujocoExecutor, EveryFamilysPiecesMakeAModelMujocoAccepts) {
+  // Six objects of every family side by side, for a few seeds: the model compiles (MuJoCo
+  // rejects, e.g., a capsule of zero length), and every object has its own pieces.
+  const Bench bench;
+  for (std::uint64_t seed = 0; seed < 6; ++seed) {
+    std::vector<SceneObject> objects;
+    int k = 0;
+    for (const std::string& category : synth_categories())
+      objects.push_back(family(category + "_1", category, seed, {-0.3 + 0.12 * k++, 0.1, kTable},
+                               0.3 * double(seed)));
+    const PhysicsScene scene = family_scene(bench, objects);
+    for (const PhysicsObject& o : scene.objects) EXPECT_FALSE(o.pieces.empty()) << o.name;
+    EXPECT_NO_THROW(MujocoExecutor{scene}) << "seed " << seed;
+  }
+}
+
+TEST(MujocoExecutor, LiftsAGeneratedMugByItsHandle) {
+  const Bench bench;
+  const PhysicsScene scene = family_scene(bench, {family("cup_1", "cup", 4, {0, 0, kTable}, 0)});
+  // The handle's far end, just below its top (the wrist then stays above the rim): the jaws
+  // close across it, along y.
+  const PhysicsObject& cup = scene.objects[0];
+  const std::int32_t handle = cup.mesh.label_set.find("handle");
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e9), hi = -lo;
+  for (std::size_t f = 0; f < cup.mesh.faces.size(); ++f)
+    if (cup.mesh.face_labels[f] == handle)
+      for (std::int32_t v : cup.mesh.faces[f]) {
+        lo = lo.cwiseMin(cup.mesh.vertices[std::size_t(v)].cast<double>());
+        hi = hi.cwiseMax(cup.mesh.vertices[std::size_t(v)].cast<double>());
+      }
+  MujocoExecutor ex(scene);
+  const TimedTrajectory t = bench.top_down({hi.x() - 0.005, 0, hi.z() - 0.008}, 0.5 * M_PI);
+  const PhysicsOutcome out = ex.simulate(t, {"cup", "handle"}, 0);
+  EXPECT_EQ(out.outcome, "success") << out.detail;
+  ASSERT_EQ(out.touched_parts.size(), 1u);
+  EXPECT_EQ(out.touched_parts[0], "handle");
+  EXPECT_GE(out.object_rise_m, 0.05);
+  // The same grasp judged for the body is the wrong part.
+  EXPECT_EQ(ex.simulate(t, {"cup", "body"}, 0).outcome, "wrong_part");
 }
 
 TEST(MujocoExecutor, RejectsAMismatchedTrajectory) {

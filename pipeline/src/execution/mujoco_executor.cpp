@@ -17,7 +17,9 @@
 
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/engine/image_io.hpp"
+#include "partgrasp/engine/mass_properties.hpp"
 #include "partgrasp/pipeline/motion/kinematics.hpp"
+#include "partgrasp/pipeline/synth/object_families.hpp"
 
 namespace partgrasp {
 
@@ -89,6 +91,10 @@ PhysicsScene make_physics_scene(const Scene& scene, const std::filesystem::path&
     po.name = o.name;
     po.category = o.category;
     po.mesh = scene_object_mesh(o, scene_dir);
+    po.X_WO = o.X_WO;
+    if (!o.family.empty())
+      for (const ConvexPiece& piece : make_synth_member(o.family, o.seed).pieces)
+        po.pieces.push_back(transformed(piece, o.X_WO));
     for (const LabelSet::Entry& e : po.mesh.label_set.entries) po.parts.push_back(e.name);
     p.objects.push_back(std::move(po));
   }
@@ -100,7 +106,7 @@ std::string physics_mjcf(const PhysicsScene& scene, const MujocoOptions& options
   validate_robot_model(robot);
   std::ostringstream x;
   x << "<mujoco model=\"partgrasp\">\n"
-    << "<compiler angle=\"radian\" inertiafromgeom=\"true\" boundmass=\"0.001\" "
+    << "<compiler angle=\"radian\" inertiafromgeom=\"auto\" boundmass=\"0.001\" "
        "boundinertia=\"1e-6\"/>\n"
     // Elliptic friction cones with a high impratio: held objects do not creep in the fingers.
     << "<option timestep=\"" << num(options.timestep)
@@ -116,17 +122,29 @@ std::string physics_mjcf(const PhysicsScene& scene, const MujocoOptions& options
     << "<geom name=\"floor\" type=\"plane\" size=\"3 3 0.1\" pos=\"0 0 "
     << num(scene.table.height - 0.75) << "\" rgba=\"0.35 0.37 0.4 1\" contype=\"0\" "
     << "conaffinity=\"0\"/>\n";
-  // The table: a static box whose top is z = height.
+  // The table: a static box whose top is z = height, which the arm collides with; the objects
+  // rest on a plane at its top instead. MuJoCo's plane colliders are exact and give contact
+  // patches for every shape, while its box-box collider can report a phantom deep contact for
+  // boxes resting face to face (mujoco#3476): a piece flat on the table box was thrown off it.
+  // Collision bits (a pair collides when contype of one meets conaffinity of the other):
+  //   table_top plane 1/0, table box 4/0, robot 2/6, objects 2/3.
   const Table& t = scene.table;
+  const std::string table_friction =
+      " friction=\"" + num(options.object_friction) + " 0.005 0.0001\"";
   x << "<geom name=\"table\" type=\"box\" size=\"" << num(0.5 * t.size.x()) << " "
     << num(0.5 * t.size.y()) << " " << num(0.5 * t.thickness) << "\" pos=\"0 0 "
-    << num(t.height - 0.5 * t.thickness) << "\" friction=\"" << num(options.object_friction)
-    << " 0.005 0.0001\" rgba=\"0.72 0.6 0.45 1\"/>\n";
+    << num(t.height - 0.5 * t.thickness) << "\"" << table_friction
+    << " rgba=\"0.72 0.6 0.45 1\" contype=\"4\" conaffinity=\"0\"/>\n"
+    << "<geom name=\"table_top\" type=\"plane\" size=\"" << num(0.5 * t.size.x()) << " "
+    << num(0.5 * t.size.y()) << " 0.1\" pos=\"0 0 " << num(t.height) << "\"" << table_friction
+    << " group=\"3\" rgba=\"0.72 0.6 0.45 0\" contype=\"1\" conaffinity=\"0\"/>\n";
 
   // The arm: link i + 1 is a child body of link i at the joint's origin, turning about its axis.
-  const std::string arm_geom = " rgba=\"0.6 0.62 0.66 1\" density=\"1000\"";
+  const std::string arm_geom =
+      " rgba=\"0.6 0.62 0.66 1\" density=\"1000\" contype=\"2\" conaffinity=\"6\"";
   const std::string finger_geom =
-      " rgba=\"0.15 0.15 0.15 1\" density=\"1000\" condim=\"4\" friction=\"" +
+      " rgba=\"0.15 0.15 0.15 1\" density=\"1000\" condim=\"4\" contype=\"2\" "
+      "conaffinity=\"6\" friction=\"" +
       num(options.finger_friction) + " 0.01 0.0001\"";
   int fingers = 0;
   x << "<body name=\"robot/" << robot.links[0].name << "\" " << pose_attrs(scene.X_WB) << ">\n";
@@ -164,9 +182,64 @@ std::string physics_mjcf(const PhysicsScene& scene, const MujocoOptions& options
     throw InvalidInput("physics_mjcf: robot '" + robot.name +
                        "' has no finger shapes (collision shapes with a closing axis)");
 
-  // The objects: free bodies of part-labelled boxes; density gives their mass and inertia.
+  // The objects: free bodies of part-labelled convex pieces. A generated object (its family's
+  // pieces) takes mass and inertia from its closed mesh, with the body's origin at its centre of
+  // mass; any other from its voxel boxes at the density (MuJoCo sums the geoms).
+  std::ostringstream assets;
   for (std::size_t o = 0; o < scene.objects.size(); ++o) {
     const PhysicsObject& obj = scene.objects[o];
+    const std::string prefix = "obj/" + std::to_string(o) + "/";
+    auto geom_attrs = [&](int label) {
+      std::uint8_t rgb[3] = {180, 180, 180};
+      if (label >= 0) default_label_color(label, rgb);
+      return " contype=\"2\" conaffinity=\"3\" friction=\"" + num(options.object_friction) +
+             " 0.005 0.0001\" rgba=\"" + num(rgb[0] / 255.0) + " " + num(rgb[1] / 255.0) + " " +
+             num(rgb[2] / 255.0) + " 1\"";
+    };
+    if (!obj.pieces.empty() && options.family_pieces) {
+      const MassProperties mp = mesh_mass_properties(obj.mesh, options.object_density);
+      const Eigen::Matrix3d& I = mp.inertia;
+      x << "<body name=\"obj/" << o << "\" pos=\"" << vec(mp.com) << "\">\n<freejoint name=\"obj/"
+        << o << "\"/>\n<inertial pos=\"0 0 0\" mass=\"" << num(mp.mass) << "\" fullinertia=\""
+        << num(I(0, 0)) << " " << num(I(1, 1)) << " " << num(I(2, 2)) << " " << num(I(0, 1)) << " "
+        << num(I(0, 2)) << " " << num(I(1, 2)) << "\"/>\n";
+      Eigen::Isometry3d X_BW = Eigen::Isometry3d::Identity();
+      X_BW.translation() = -mp.com;
+      for (std::size_t k = 0; k < obj.pieces.size(); ++k) {
+        const ConvexPiece piece = transformed(obj.pieces[k], X_BW);
+        const std::string name = prefix + std::to_string(piece.label) + "/" + std::to_string(k);
+        x << "<geom name=\"" << name << "\" ";
+        switch (piece.shape) {
+          case ConvexPiece::Shape::box:
+            x << "type=\"box\" size=\"" << vec(piece.size) << "\" " << pose_attrs(piece.X_OP);
+            break;
+          case ConvexPiece::Shape::capsule:  // MuJoCo wants a length > 0: else a sphere
+            if (piece.size.z() > 1e-7)
+              x << "type=\"capsule\" size=\"" << num(piece.size.x()) << " " << num(piece.size.z())
+                << "\" " << pose_attrs(piece.X_OP);
+            else
+              x << "type=\"sphere\" size=\"" << num(piece.size.x()) << "\" "
+                << pose_attrs(piece.X_OP);
+            break;
+          case ConvexPiece::Shape::ellipsoid:
+            x << "type=\"ellipsoid\" size=\"" << vec(piece.size) << "\" " << pose_attrs(piece.X_OP);
+            break;
+          case ConvexPiece::Shape::hull: {
+            // A mesh of vertices only: MuJoCo collides its convex hull. The vertices are in
+            // the body's frame, where MuJoCo places a mesh geom without pos and quat.
+            const std::string mesh = "hull_" + std::to_string(o) + "_" + std::to_string(k);
+            assets << "<mesh name=\"" << mesh << "\" vertex=\"";
+            for (const Eigen::Vector3d& q : piece.points_P) assets << vec(piece.X_OP * q) << " ";
+            assets << "\"/>\n";
+            x << "type=\"mesh\" mesh=\"" << mesh << "\"";
+            break;
+          }
+        }
+        x << geom_attrs(piece.label) << "/>\n";
+      }
+      x << "</body>\n";
+      continue;
+    }
     const std::vector<PartBox> boxes = decompose_into_boxes(obj.mesh, options.boxes);
     Eigen::Vector3d lo = Eigen::Vector3d::Constant(INFINITY), hi = -lo;
     for (const PartBox& b : boxes)
@@ -174,16 +247,11 @@ std::string physics_mjcf(const PhysicsScene& scene, const MujocoOptions& options
     const Eigen::Vector3d origin = 0.5 * (lo + hi);
     x << "<body name=\"obj/" << o << "\" pos=\"" << vec(origin) << "\">\n<freejoint name=\"obj/"
       << o << "\"/>\n";
-    for (std::size_t b = 0; b < boxes.size(); ++b) {
-      const int label = boxes[b].label;
-      std::uint8_t rgb[3] = {180, 180, 180};
-      if (label >= 0) default_label_color(label, rgb);
-      x << "<geom name=\"obj/" << o << "/" << label << "/" << b << "\" type=\"box\" size=\""
+    for (std::size_t b = 0; b < boxes.size(); ++b)
+      x << "<geom name=\"" << prefix << boxes[b].label << "/" << b << "\" type=\"box\" size=\""
         << vec(boxes[b].half_size) << "\" pos=\"" << vec(boxes[b].centre - origin)
-        << "\" density=\"" << num(options.object_density) << "\" friction=\""
-        << num(options.object_friction) << " 0.005 0.0001\" rgba=\"" << num(rgb[0] / 255.0) << " "
-        << num(rgb[1] / 255.0) << " " << num(rgb[2] / 255.0) << " 1\"/>\n";
-    }
+        << "\" density=\"" << num(options.object_density) << "\"" << geom_attrs(boxes[b].label)
+        << "/>\n";
     x << "</body>\n";
   }
   x << "</worldbody>\n";
@@ -218,7 +286,9 @@ std::string physics_mjcf(const PhysicsScene& scene, const MujocoOptions& options
     x << "<position name=\"finger_" << f << "\" joint=\"finger_" << f << "\" kp=\""
       << num(kFingerKp) << "\" forcelimited=\"true\" forcerange=\"" << num(-options.finger_force)
       << " " << num(options.finger_force) << "\"/>\n";
-  x << "</actuator>\n</mujoco>\n";
+  x << "</actuator>\n";
+  if (!assets.str().empty()) x << "<asset>\n" << assets.str() << "</asset>\n";
+  x << "</mujoco>\n";
   return x.str();
 }
 
@@ -304,7 +374,7 @@ MujocoExecutor::MujocoExecutor(PhysicsScene scene, MujocoOptions options)
   M.geom_owner.assign(std::size_t(M.m->ngeom), -1);
   for (int g = 0; g < M.m->ngeom; ++g) {
     const std::string n = mj_id2name(M.m, mjOBJ_GEOM, g) ? mj_id2name(M.m, mjOBJ_GEOM, g) : "";
-    if (n == "table") {
+    if (n == "table" || n == "table_top") {
       M.geom_owner[g] = 0;
     } else if (n.rfind("robot/finger_", 0) == 0) {
       M.geom_owner[g] = M.first_finger_owner + std::stoi(n.substr(13));
@@ -537,7 +607,11 @@ PhysicsOutcome MujocoExecutor::simulate(const TimedTrajectory& trajectory, const
       X.linear() = Eigen::Quaterniond(d->xquat[4 * body], d->xquat[4 * body + 1],
                                       d->xquat[4 * body + 2], d->xquat[4 * body + 3])
                        .toRotationMatrix();
-      out.X_WO_final = X;
+      // The body started at body_pos0 unrotated; its motion since then moves the object's frame.
+      Eigen::Isometry3d X0 = Eigen::Isometry3d::Identity();
+      X0.translation() = Eigen::Vector3d(m->body_pos[3 * body], m->body_pos[3 * body + 1],
+                                         m->body_pos[3 * body + 2]);
+      out.X_WO_final = X * X0.inverse() * scene_.objects[std::size_t(judged)].X_WO;
     }
     if (grasped < 0) {
       out.outcome = "dropped";

@@ -14,6 +14,8 @@
 #include "partgrasp/engine/mesh_builder.hpp"
 #include "partgrasp/engine/random.hpp"
 
+#include "piece_builder.hpp"
+
 namespace partgrasp {
 namespace {
 
@@ -231,10 +233,11 @@ void append_dome(Path& path, std::vector<double>& scales, const Vec3& dir, doubl
   }
 }
 
-// Moves the mesh so its lowest point is on z = 0 and its xy bounding box is centred on the z
-// axis. The shift is the float coordinates' own extremes, so the lowest vertex lands on 0
-// exactly and the box's extremes move to ± the same value.
-void place_upright(TriMesh& mesh) {
+// Moves the member so its mesh's lowest point is on z = 0 and its xy bounding box is centred on the
+// z axis. The shift is the float coordinates' own extremes, so the lowest vertex lands on 0 exactly
+// and the box's extremes move to ± the same value.
+void place_upright(SynthMember& member) {
+  TriMesh& mesh = member.mesh;
   Vec3 lo = Vec3::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
   for (const Eigen::Vector3f& v : mesh.vertices) {
     lo = lo.cwiseMin(v.cast<double>());
@@ -242,6 +245,8 @@ void place_upright(TriMesh& mesh) {
   }
   const Vec3 shift(0.5 * (lo.x() + hi.x()), 0.5 * (lo.y() + hi.y()), lo.z());
   for (Eigen::Vector3f& v : mesh.vertices) v = (v.cast<double>() - shift).cast<float>();
+  // The pieces move with it (by the float shift the vertices took, to within float rounding).
+  for (ConvexPiece& p : member.pieces) p.X_OP.translation() -= shift;
 }
 
 // A handle tube in the xz plane (y = 0) on the +x side of a vessel whose axis is the z axis:
@@ -265,7 +270,7 @@ Path handle_path(double z_top, double z_bottom, double x_out, double corner, dou
 // handle_path from the wall at z_top down to the wall at z_bottom, reaching out to x_out. Its
 // ends are sunk half the wall deep at x_cap_top and x_cap_bottom (where the outside is), the
 // section shrunk until the caps fit in the wall. `shape` sets the corners: 1 a C, smaller a D.
-void add_vessel_handle(TriMesh& mesh, double z_top, double z_bottom, double x_cap_top,
+void add_vessel_handle(SynthMember& member, double z_top, double z_bottom, double x_cap_top,
                        double x_cap_bottom, double x_out, double reach, double shape, double half_y,
                        double half_z, const std::function<double(double)>& r_out, double wall,
                        double spacing, std::int32_t label) {
@@ -276,8 +281,11 @@ void add_vessel_handle(TriMesh& mesh, double z_top, double z_bottom, double x_ca
   const double corner =
       std::min(half_span, std::max(1.6 * half_z, shape * std::min(reach, half_span)));
   const Path path = handle_path(z_top, z_bottom, x_out, corner, 0.5 * wall, r_out, spacing);
-  add_swept(mesh, path.points(), ellipse_section(half_y, half_z, 12),
-            std::vector<double>(path.points().size(), 1.0), Vec3::UnitY(), label);
+  const std::vector<double> scales(path.points().size(), 1.0);
+  add_swept(member.mesh, path.points(), ellipse_section(half_y, half_z, 12), scales, Vec3::UnitY(),
+            label);
+  pieces::add_elliptic_sweep(member.pieces, path.points(), half_y, half_z, scales, Vec3::UnitY(),
+                             label, true, true);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -291,7 +299,7 @@ constexpr std::uint64_t kHammerStream = 0x4A33E504;
 constexpr std::uint64_t kJugStream = 0x1B6F1705;
 constexpr std::uint64_t kPanStream = 0x9A4F1A06;
 
-TriMesh make_bottle(std::uint64_t seed) {
+SynthMember make_bottle(std::uint64_t seed) {
   SplitMix64 rng(seed, kBottleStream);
   constexpr double spacing = 0.006;
   const double height = rng.uniform(0.14, 0.30);  // to the top of the cap
@@ -317,7 +325,8 @@ TriMesh make_bottle(std::uint64_t seed) {
     return hermite((z - z_shoulder) / shoulder_length, radius, 0.0, neck_radius, 0.0);
   };
 
-  TriMesh mesh;
+  SynthMember member;
+  TriMesh& mesh = member.mesh;
   const std::int32_t body = mesh.label_set.add("body");
   const std::int32_t neck = mesh.label_set.add("neck");
   const std::int32_t cap = mesh.label_set.add("cap");
@@ -340,6 +349,8 @@ TriMesh make_bottle(std::uint64_t seed) {
   add_revolved_outline(mesh, outline, segments, body);
   // Above the shoulder's end (a ring of the profile) is the neck.
   label_by_plane(mesh, rz(0, z_neck), Vec3::UnitZ(), neck, body);
+  pieces::add_revolved_solid(member.pieces, to_profile(outline),
+                             [&](double z) { return z > z_neck ? neck : body; }, {z_neck});
 
   // The cap: a solid with a small chamfer below and a rounded top edge, over the neck's top.
   const double cap_fillet = rng.uniform(0.002, 0.004), chamfer = 0.0008;
@@ -351,11 +362,13 @@ TriMesh make_bottle(std::uint64_t seed) {
                   cap_fillet, 0.0, 0.5 * kPi);
   cap_outline.line_to(rz(cap_radius / 3.0, height));
   add_revolved_outline(mesh, cap_outline, segments, cap);
-  place_upright(mesh);
-  return mesh;
+  pieces::add_revolved_solid(member.pieces, to_profile(cap_outline), [&](double) { return cap; },
+                             {});
+  place_upright(member);
+  return member;
 }
 
-TriMesh make_cup(std::uint64_t seed) {
+SynthMember make_cup(std::uint64_t seed) {
   SplitMix64 rng(seed, kCupStream);
   constexpr double spacing = 0.0055;
   const double height = rng.uniform(0.07, 0.12);  // to the top of the rim
@@ -377,7 +390,8 @@ TriMesh make_cup(std::uint64_t seed) {
     return r_bottom + (r_top - r_bottom) * t + bulge * std::sin(kPi * t);
   };
 
-  TriMesh mesh;
+  SynthMember member;
+  TriMesh& mesh = member.mesh;
   const std::int32_t body = mesh.label_set.add("body");
   const std::int32_t handle = mesh.label_set.add("handle");
 
@@ -389,19 +403,21 @@ TriMesh make_cup(std::uint64_t seed) {
   const Revolved cup = hollow_profile(to_profile(outside), wall, spacing);
   add_revolved(mesh, cup.profile, cup.z_start, cup.z_end,
                segments_for(std::max(r_top, r_bottom), spacing, 24, 64), body);
+  pieces::add_revolved_shell(member.pieces, to_profile(outside), wall, [&](double) { return body; },
+                             {});
 
   // The handle's ends sit half the wall deep, where the cap fits between inside and outside.
   double widest = 0.0;
   for (int i = 0; i <= 32; ++i)
     widest = std::max(widest, r_out(z_bottom + (z_top - z_bottom) * i / 32));
   const double shape = style == 0 ? 1.0 : style == 1 ? 0.6 : 0.35;
-  add_vessel_handle(mesh, z_top, z_bottom, r_out(z_top), r_out(z_bottom), widest + reach, reach,
+  add_vessel_handle(member, z_top, z_bottom, r_out(z_top), r_out(z_bottom), widest + reach, reach,
                     shape, half_y, half_z, r_out, wall, spacing, handle);
-  place_upright(mesh);
-  return mesh;
+  place_upright(member);
+  return member;
 }
 
-TriMesh make_fourleg(std::uint64_t seed) {
+SynthMember make_fourleg(std::uint64_t seed) {
   SplitMix64 rng(seed, kFourlegStream);
   constexpr double spacing = 0.0055;
   const double a = rng.uniform(0.05, 0.085);           // torso half length (x)
@@ -411,7 +427,8 @@ TriMesh make_fourleg(std::uint64_t seed) {
   const double zc = leg_length + c;
   const Ellipsoid torso{Vec3(0, 0, zc), Eigen::Matrix3d::Identity(), Vec3(a, b, c)};
 
-  TriMesh mesh;
+  SynthMember member;
+  TriMesh& mesh = member.mesh;
   const std::int32_t torso_label = mesh.label_set.add("torso");
   const std::int32_t head_label = mesh.label_set.add("head");
   const std::int32_t legs_label = mesh.label_set.add("legs");
@@ -423,6 +440,7 @@ TriMesh make_fourleg(std::uint64_t seed) {
         static_cast<int>(std::lround(0.5 * kPi * (e.semi_axes.x() + around) / spacing)), 8, 48);
     add_ellipsoid(mesh, e.centre, e.R, e.semi_axes, bands, segments_for(around, spacing, 12, 48),
                   label);
+    member.pieces.push_back(ellipsoid_piece(e.centre, e.R, e.semi_axes, label));
   };
   ellipsoid(torso, torso_label);
 
@@ -445,6 +463,7 @@ TriMesh make_fourleg(std::uint64_t seed) {
     std::vector<double> radii;
     for (double s : path.fractions()) radii.push_back(radius * (1.0 - 0.2 * s));
     add_tube(mesh, path.points(), radii, 12, legs_label);
+    pieces::add_tube(member.pieces, path.points(), radii, legs_label, false, true);  // the sole
   }
 
   // Head on a short neck: an ellipsoid pitched about y, a snout in front; the neck's cap is
@@ -465,8 +484,9 @@ TriMesh make_fourleg(std::uint64_t seed) {
   neck_radius = radius_buried_in(head, head_centre, head_centre - neck_start, neck_radius);
   Path neck(neck_start, spacing);
   neck.line_to(head_centre);
-  add_tube(mesh, neck.points(), std::vector<double>(neck.points().size(), neck_radius), 12,
-           head_label);
+  const std::vector<double> neck_radii(neck.points().size(), neck_radius);
+  add_tube(mesh, neck.points(), neck_radii, 12, head_label);
+  pieces::add_tube(member.pieces, neck.points(), neck_radii, head_label, false, false);
 
   // Tail: a tapering curve (quadratic Bézier) out of the back, drooping or raised.
   const double tail_length = rng.uniform(0.04, 0.09);
@@ -492,14 +512,16 @@ TriMesh make_fourleg(std::uint64_t seed) {
   for (double s : tail.fractions()) tail_radii.push_back(tail_radius * (1.0 - 0.55 * s));
   const std::vector<Vec3>& tp = tail.points();
   const Vec3 tip_dir = tp[tp.size() - 1] - tp[tp.size() - 2];
+  // Capsules end in a half sphere of the tip's radius, which is what the dome approximates.
+  pieces::add_tube(member.pieces, tail.points(), tail_radii, tail_label, false, false);
   append_dome(tail, tail_radii, tip_dir, tail_radii.back(), tail_radii.back());
   add_tube(mesh, tail.points(), tail_radii, 8, tail_label);
 
-  place_upright(mesh);
-  return mesh;
+  place_upright(member);
+  return member;
 }
 
-TriMesh make_hammer(std::uint64_t seed) {
+SynthMember make_hammer(std::uint64_t seed) {
   SplitMix64 rng(seed, kHammerStream);
   constexpr double spacing = 0.005;
   const double handle_length = rng.uniform(0.2, 0.33);  // head centre to the handle's end
@@ -515,7 +537,8 @@ TriMesh make_hammer(std::uint64_t seed) {
   const double neck_scale = rng.uniform(0.7, 0.9);  // the handle narrows towards the head
   const double end_scale = rng.uniform(0.95, 1.12);
 
-  TriMesh mesh;
+  SynthMember member;
+  TriMesh& mesh = member.mesh;
   const std::int32_t head = mesh.label_set.add("head");
   const std::int32_t handle = mesh.label_set.add("handle");
 
@@ -540,6 +563,8 @@ TriMesh make_hammer(std::uint64_t seed) {
   head_scales.push_back(0.85 * peen);
   add_swept(mesh, head_line, rounded_rectangle(head_half_x, head_half_z, head_corner, 5),
             head_scales, Vec3::UnitX(), head);
+  pieces::add_rounded_rectangle_sweep(member.pieces, head_line, head_half_x, head_half_z,
+                                      head_corner, head_scales, Vec3::UnitX(), head, true, true);
 
   // Handle: an oval tube from the head's centre along +x, tilted down so its rounded end rests
   // on the table as the head does.
@@ -552,14 +577,17 @@ TriMesh make_hammer(std::uint64_t seed) {
     const double t = std::clamp((s - 0.3) / 0.4, 0.0, 1.0);
     scales.push_back(neck_scale + (end_scale - neck_scale) * t * t * (3 - 2 * t));
   }
+  // The pieces' capsules end in half spheres, which is what the dome approximates.
+  pieces::add_elliptic_sweep(member.pieces, path.points(), grip_half_y, grip_half_z, scales,
+                             Vec3::UnitY(), handle, false, false);
   append_dome(path, scales, end - start, grip_half_z * end_scale, end_scale);
   add_swept(mesh, path.points(), ellipse_section(grip_half_y, grip_half_z, 16), scales,
             Vec3::UnitY(), handle);
-  place_upright(mesh);
-  return mesh;
+  place_upright(member);
+  return member;
 }
 
-TriMesh make_jug(std::uint64_t seed) {
+SynthMember make_jug(std::uint64_t seed) {
   SplitMix64 rng(seed, kJugStream);
   constexpr double spacing = 0.0075;
   const double height = rng.uniform(0.14, 0.20);  // to the top of the lip
@@ -589,7 +617,8 @@ TriMesh make_jug(std::uint64_t seed) {
     return r_neck + lip_flare * t * t;
   };
 
-  TriMesh mesh;
+  SynthMember member;
+  TriMesh& mesh = member.mesh;
   const std::int32_t body = mesh.label_set.add("body");
   const std::int32_t handle = mesh.label_set.add("handle");
   const std::int32_t neck = mesh.label_set.add("neck");
@@ -612,24 +641,30 @@ TriMesh make_jug(std::uint64_t seed) {
   // shift f depends on (θ, z) only, so inside and outside move together; with |∂f/∂x| ≤
   // 0.75 spout / r < 1 the map stays one-to-one, so the surface does not fold.
   const double z_spout = z_neck + 0.5 * neck_height, z_top = height;
-  for (std::size_t v = first_vertex; v < mesh.vertices.size(); ++v) {
-    Eigen::Vector3f& p = mesh.vertices[v];
-    if (p.z() <= z_spout) continue;
+  auto spout_shift = [&](const Vec3& p) {
+    if (p.z() <= z_spout) return 0.0;
     const double r = std::hypot(p.x(), p.y());
     const double toward = r > 0.0 ? std::max(0.0, -p.x() / r) : 0.0;  // −cos θ
     const double t = (p.z() - z_spout) / (z_top - z_spout);
-    p.x() -= static_cast<float>(spout * t * t * toward * toward * toward);
+    return spout * t * t * toward * toward * toward;
+  };
+  for (std::size_t v = first_vertex; v < mesh.vertices.size(); ++v) {
+    Eigen::Vector3f& p = mesh.vertices[v];
+    p.x() -= static_cast<float>(spout_shift(p.cast<double>()));
   }
+  pieces::add_revolved_shell(
+      member.pieces, to_profile(outside), wall, [&](double z) { return z > z_neck ? neck : body; },
+      {z_neck}, [&](const Vec3& p) { return Vec3(p.x() - spout_shift(p), p.y(), p.z()); });
 
   // Handle from the neck's straight part down to the belly.
   const double z_top_end = z_neck + 0.5 * neck_height;
-  add_vessel_handle(mesh, z_top_end, z_belly, r_neck, r_max, r_max + reach, reach, shape, half_y,
+  add_vessel_handle(member, z_top_end, z_belly, r_neck, r_max, r_max + reach, reach, shape, half_y,
                     half_z, r_out, wall, spacing, handle);
-  place_upright(mesh);
-  return mesh;
+  place_upright(member);
+  return member;
 }
 
-TriMesh make_pan(std::uint64_t seed) {
+SynthMember make_pan(std::uint64_t seed) {
   SplitMix64 rng(seed, kPanStream);
   constexpr double spacing = 0.0075;
   const double r_top = rng.uniform(0.07, 0.095);  // outside radius at the rim
@@ -655,7 +690,8 @@ TriMesh make_pan(std::uint64_t seed) {
   const double x_fillet = r_top - fillet * std::cos(flare) - wall_length * std::sin(flare);
   const Vec2 wall_start(x_fillet + fillet * std::cos(flare), wall_start_z);
 
-  TriMesh mesh;
+  SynthMember member;
+  TriMesh& mesh = member.mesh;
   const std::int32_t pan = mesh.label_set.add("pan");
   const std::int32_t handle = mesh.label_set.add("handle");
 
@@ -667,6 +703,8 @@ TriMesh make_pan(std::uint64_t seed) {
   const Revolved body = hollow_profile(to_profile(outside), wall, spacing);
   add_revolved(mesh, body.profile, body.z_start, body.z_end, segments_for(r_top, spacing, 32, 96),
                pan);
+  pieces::add_revolved_shell(member.pieces, to_profile(outside), wall, [&](double) { return pan; },
+                             {});
 
   // Handle: out of the side wall along its normal (so the cap lies flat in the wall, half the
   // wall deep), bending up to `rise` above horizontal, straight, then a rounded end. The cap's
@@ -687,16 +725,19 @@ TriMesh make_pan(std::uint64_t seed) {
   const std::vector<double> s = path.fractions();
   for (double f : s) scales.push_back(1.0 + (end_scale - 1.0) * f);
   append_dome(path, scales, dir, half_z * end_scale, end_scale);
+  // The pieces follow the dome ring by ring, as the mesh does.
+  pieces::add_rounded_rectangle_sweep(member.pieces, path.points(), half_y, half_z, corner, scales,
+                                      Vec3::UnitY(), handle, true, false);
   add_swept(mesh, path.points(), rounded_rectangle(half_y, half_z, corner, 4), scales,
             Vec3::UnitY(), handle);
-  place_upright(mesh);
-  return mesh;
+  place_upright(member);
+  return member;
 }
 
 struct Family {
   const char* name;
   std::array<const char*, 4> parts;  // in label order; unused entries are null
-  TriMesh (*make)(std::uint64_t);
+  SynthMember (*make)(std::uint64_t);
 };
 // Sorted by name.
 constexpr Family kFamilies[] = {
@@ -732,8 +773,12 @@ std::vector<std::string> synth_parts(std::string_view category) {
   return parts;
 }
 
-TriMesh make_synth_object(std::string_view category, std::uint64_t seed) {
+SynthMember make_synth_member(std::string_view category, std::uint64_t seed) {
   return find_family(category).make(seed);
+}
+
+TriMesh make_synth_object(std::string_view category, std::uint64_t seed) {
+  return find_family(category).make(seed).mesh;
 }
 
 }  // namespace partgrasp

@@ -2,12 +2,13 @@
 // MuJoCo, closes the gripper to a force limit, lifts 10 cm, holds 2 s, and says whether the
 // object really came up, held by the task's part.
 //
-// The model (physics_mjcf) is built from the scene: the table as a static box; the arm from its
-// RobotModel (the URDF's chain: one body per link, hinge joints with position servos, the link
-// shapes as geoms); the gripper's fingers as bodies on slide joints with force-limited position
-// servos and rubber-like friction; each object as a free body of boxes, decompose_into_boxes of
-// its labelled mesh, so every contact names the part it touches; mass and inertia from those
-// boxes at the object's density.
+// The model (physics_mjcf) is built from the scene: the table as a static box (the objects rest
+// on a plane at its top); the arm from its RobotModel (the URDF's chain: one body per link, hinge
+// joints with position servos, the link shapes as geoms); the gripper's fingers as bodies on
+// slide joints with force-limited position servos and rubber-like friction; each object as a
+// free body of part-labelled convex pieces, so every contact names the part it touches: a
+// generated object's own pieces (make_synth_member), with mass and inertia from its closed mesh,
+// or for a mesh from a file decompose_into_boxes of it, with mass and inertia from those boxes.
 //
 // Outcomes:
 //   success     the object rose with the hand and is held after the hold, and the fingers touch
@@ -31,6 +32,7 @@
 
 #include <Eigen/Geometry>
 
+#include "partgrasp/engine/convex_piece.hpp"
 #include "partgrasp/engine/tri_mesh.hpp"
 #include "partgrasp/pipeline/execution/box_decomposition.hpp"
 #include "partgrasp/pipeline/execution/executor.hpp"
@@ -39,12 +41,18 @@
 
 namespace partgrasp {
 
-// One movable object: its mesh in W with face labels indexing `parts`.
+// One movable object: its mesh in W with face labels indexing `parts`, and its convex pieces in
+// W when it has its own (a generated object's family pieces); otherwise the model decomposes the
+// mesh into boxes.
 struct PhysicsObject {
   std::string name;
   std::string category;
   std::vector<std::string> parts;
   TriMesh mesh;
+  std::vector<ConvexPiece> pieces;
+  // Where the object's own frame O is at the start (the scene's X_WO; identity for a mesh given
+  // in W): PhysicsOutcome::X_WO_final is where the run moved it.
+  Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();
 };
 
 struct PhysicsScene {
@@ -54,13 +62,14 @@ struct PhysicsScene {
   Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();
 };
 
-// The scene's objects (scene_object_mesh, in W) and table, with the robot at X_WB.
+// The scene's objects (scene_object_mesh, in W; a family object's pieces from
+// make_synth_member) and table, with the robot at X_WB.
 PhysicsScene make_physics_scene(const Scene& scene, const std::filesystem::path& scene_dir,
                                 const RobotModel& robot, const Eigen::Isometry3d& X_WB);
 
 struct MujocoOptions {
   double timestep = 0.002;       // s
-  double object_density = 700;   // kg/m³ (the boxes are solid; a mug's walls come out ~0.2 kg)
+  double object_density = 700;   // kg/m³, solid (a mug comes out ~0.15–0.25 kg)
   double finger_force = 40;      // N, each finger's force limit when closing
   double finger_friction = 1.0;  // sliding friction of the finger pads (rubber)
   double object_friction = 0.6;  // objects and table
@@ -74,6 +83,9 @@ struct MujocoOptions {
   // The last `approach_segments` waypoint segments may let the fingers touch the target object
   // (as SimulatedExecutorOptions::approach_segments).
   int approach_segments = 1;
+  // Objects with their own pieces (generated ones) are built from them, with mass and inertia
+  // from their closed mesh; false builds every object from voxel boxes (for comparison).
+  bool family_pieces = true;
   BoxDecompositionOptions boxes;
   // Contacts between two objects. Off by default: MuJoCo 2.2 has no mid-phase, so two objects
   // whose bounding spheres overlap (a hammer beside a cup) cost one test per pair of their boxes
@@ -102,7 +114,9 @@ struct PhysicsOutcome {
   std::vector<std::string> touched_parts;  // parts of it the fingers touch at the end
   double object_rise_m = 0;                // its centre of mass, end of hold − before lift
   double hand_rise_m = 0;  // the tool frame's, likewise (lift_height when the arm tracks)
-  Eigen::Isometry3d X_WO_final = Eigen::Isometry3d::Identity();  // its (or the target's) pose
+  // The grasped object's (or the target's) frame O at the end: PhysicsObject::X_WO moved as the
+  // object moved; equal to it when the object did not move.
+  Eigen::Isometry3d X_WO_final = Eigen::Isometry3d::Identity();
   std::vector<ContactEvent> contacts;  // contact onsets, in time order (capped)
   double simulated_s = 0, wall_s = 0;  // simulated time and the seconds it took
   // "" or what went wrong without failing the run: MuJoCo dropped contacts for lack of room, or

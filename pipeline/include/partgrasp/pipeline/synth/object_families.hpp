@@ -51,6 +51,7 @@
 #include <string_view>
 #include <vector>
 
+#include "partgrasp/engine/convex_piece.hpp"
 #include "partgrasp/engine/tri_mesh.hpp"
 
 namespace partgrasp {
@@ -65,5 +66,23 @@ std::vector<std::string> synth_parts(std::string_view category);
 // Member `seed` of the family of `category` (see above). Throws InvalidInput for an unknown
 // category.
 TriMesh make_synth_object(std::string_view category, std::uint64_t seed);
+
+// A member and its convex pieces for physics (MuJoCo collides convex shapes only), in the
+// mesh's frame, each labelled with its part. They are built from the same centrelines, sections
+// and profiles as the mesh, so they follow its surface within about a millimetre and keep its
+// hollows open (a mug's inside, its handle's loop):
+//   revolved walls (cup, jug, pan)  a prism for the floor, rings of thin boxes along the wall's
+//                                   mid-surface (hulls where the jug's spout bends them);
+//   revolved solids (bottle)        stacked 2M-gon prisms, each M boxes through the axis;
+//   round and oval handles, tubes   capsule chains (side by side for an oval section);
+//   rounded-rectangle sections      per straight run two boxes in a cross and a capsule per
+//   (pan handle, hammer head)       corner (exact, flat where the section is flat);
+//   ellipsoids (fourleg)            ellipsoids.
+// The mesh is the same as make_synth_object's.
+struct SynthMember {
+  TriMesh mesh;
+  std::vector<ConvexPiece> pieces;
+};
+SynthMember make_synth_member(std::string_view category, std::uint64_t seed);
 
 }  // namespace partgrasp
