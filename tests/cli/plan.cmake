@@ -199,6 +199,25 @@ if(physics_success AND NOT rc EQUAL 0)
   message(FATAL_ERROR "demo --executor mujoco: physics success but exit ${rc}")
 endif()
 message(STATUS "demo --executor mujoco: ${outcome}")
+# Without EGL (glvnd offered no vendor library) the physics run goes on, to the same verdict,
+# without frames, and says why.
+execute_process(COMMAND ${CMAKE_COMMAND} -E env __EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent.json
+                        ${EXE} demo --executor mujoco --out ${W}/demo_noegl
+                RESULT_VARIABLE rc2 OUTPUT_VARIABLE out2 ERROR_VARIABLE err2)
+file(READ ${W}/demo_noegl/plan.json j2)
+string(JSON outcome2 GET "${j2}" physics outcome)
+string(JSON warnings2 GET "${j2}" physics warnings)
+string(JSON n_frames2 LENGTH "${j2}" physics frames)
+if(warnings2 STREQUAL "" AND n_frames2 GREATER 0)
+  message(STATUS "demo --executor mujoco without EGL: not tested (libEGL is not glvnd's here)")
+elseif(NOT rc2 EQUAL rc OR NOT outcome2 STREQUAL outcome OR NOT warnings2 MATCHES "^no frames: "
+       OR NOT n_frames2 EQUAL 0 OR NOT out2 MATCHES "physics warning: no frames"
+       OR EXISTS ${W}/demo_noegl/physics.png OR EXISTS ${W}/demo_noegl/physics)
+  message(FATAL_ERROR "demo --executor mujoco without EGL: exit ${rc2}, outcome ${outcome2}, "
+                      "warnings '${warnings2}'\n${out2}\n${err2}")
+else()
+  message(STATUS "demo --executor mujoco without EGL: ${outcome2}, ${warnings2}")
+endif()
 
 # batch plan: the same result as `plan` for the same scene (all but the stage times), a missing
 # scene recorded as failed, and the task checked before anything runs.

@@ -460,11 +460,11 @@ PhysicsOutcome MujocoExecutor::simulate(const TimedTrajectory& trajectory, const
   std::unique_ptr<MujocoOffscreenRenderer> renderer;
   MujocoCamera camera;
   if (!options_.frames_dir.empty()) {
-    std::filesystem::create_directories(options_.frames_dir);
     // Without EGL (or MuJoCo's renderer on it) the run goes on without frames and says why.
     try {
       renderer =
           std::make_unique<MujocoOffscreenRenderer>(m, options_.frame_width, options_.frame_height);
+      std::filesystem::create_directories(options_.frames_dir);
     } catch (const Unavailable& e) {
       out.warnings = std::string("no frames: ") + e.what();
     }
