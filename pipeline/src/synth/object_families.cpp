@@ -133,18 +133,7 @@ struct Revolved {
 // turns towards the inside (the bottom fillet).
 Revolved hollow_profile(const std::vector<Vec2>& outer, double wall, double spacing) {
   const std::size_t n = outer.size();
-  std::vector<Vec2> side_normal(n - 1);  // left of the direction of travel: into the material
-  for (std::size_t i = 0; i + 1 < n; ++i) {
-    const Vec2 d = (outer[i + 1] - outer[i]).normalized();
-    side_normal[i] = {-d.y(), d.x()};
-  }
-  std::vector<Vec2> inner(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const Vec2& after = side_normal[std::min(i, n - 2)];
-    const Vec2& before = side_normal[i == 0 ? 0 : i - 1];
-    const Vec2 mitre = (before + after).normalized();
-    inner[i] = outer[i] + wall * mitre / mitre.dot(after);
-  }
+  const std::vector<Vec2> inner = pieces::offset_into_material(outer, wall);
   Revolved out;
   out.profile.assign(outer.begin() + 1, outer.end());
   // The rim: a half circle over the wall, bulging along the last direction of travel.

@@ -72,6 +72,23 @@ std::vector<std::size_t> straight_runs(const std::vector<Vec3>& centreline, doub
   return ends;
 }
 
+std::vector<Vec2> offset_into_material(const std::vector<Vec2>& path, double distance) {
+  const std::size_t n = path.size();
+  std::vector<Vec2> side_normal(n - 1);  // left of the direction of travel: into the material
+  for (std::size_t i = 0; i + 1 < n; ++i) {
+    const Vec2 d = (path[i + 1] - path[i]).normalized();
+    side_normal[i] = {-d.y(), d.x()};
+  }
+  std::vector<Vec2> out(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec2& after = side_normal[std::min(i, n - 2)];
+    const Vec2& before = side_normal[i == 0 ? 0 : i - 1];
+    const Vec2 mitre = (before + after).normalized();
+    out[i] = path[i] + distance * mitre / mitre.dot(after);
+  }
+  return out;
+}
+
 void add_prism(std::vector<ConvexPiece>& out, const Eigen::Isometry3d& X_OA, double apothem,
                double half_length, std::int32_t label) {
   if (apothem <= 1e-5 || half_length <= 1e-6) return;
@@ -240,18 +257,7 @@ void add_revolved_shell(std::vector<ConvexPiece>& out, const std::vector<Vec2>& 
   const std::size_t n = outer.size();
   // The wall's mid-surface: the outside offset half the wall into the material (as
   // hollow_profile offsets the whole wall), then half the wall past the rim (its round top).
-  std::vector<Vec2> normal(n - 1);
-  for (std::size_t i = 0; i + 1 < n; ++i) {
-    const Vec2 d = (outer[i + 1] - outer[i]).normalized();
-    normal[i] = {-d.y(), d.x()};
-  }
-  std::vector<Vec2> mid(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const Vec2& after = normal[std::min(i, n - 2)];
-    const Vec2& before = normal[i == 0 ? 0 : i - 1];
-    const Vec2 mitre = (before + after).normalized();
-    mid[i] = outer[i] + 0.5 * wall * mitre / mitre.dot(after);
-  }
+  std::vector<Vec2> mid = offset_into_material(outer, 0.5 * wall);
   mid.back() += 0.5 * wall * (outer[n - 1] - outer[n - 2]).normalized();
 
   // The floor, out to where the outside leaves z = 0: a prism on the axis.

@@ -60,6 +60,11 @@ void add_revolved_shell(std::vector<ConvexPiece>& out, const std::vector<Vec2>& 
                         const LabelOfZ& label_of_z, const std::vector<double>& breaks,
                         const std::function<Vec3(const Vec3&)>& warp = {});
 
+// A profile (≥ 2 points) offset by `distance` to the left of its direction of travel (into a
+// vessel's material, for a profile running out along the bottom and up the outside), mitred at
+// the vertices so straight pieces keep their distance.
+std::vector<Vec2> offset_into_material(const std::vector<Vec2>& path, double distance);
+
 // A 2M-gon prism: M boxes through the axis (X_OA's z) of apothem `apothem` and half length
 // `half_length`, M chosen so the corners stand at most ~0.6 mm off the circle.
 void add_prism(std::vector<ConvexPiece>& out, const Eigen::Isometry3d& X_OA, double apothem,
