@@ -19,9 +19,8 @@
 //   kMaxTargetBytes). Mask and label planes are filled from the index plane on the host.
 //
 // Image row r is framebuffer row r (window y = r), so the read-back rows need no flip. Every GL
-// entry point is loaded with eglGetProcAddress: nothing links against libGL symbols.
-#include <EGL/egl.h>
-#include <EGL/eglext.h>
+// entry point is loaded with eglGetProcAddress (EglContext::proc_address, egl_context.hpp):
+// nothing links against libGL symbols. The context, its platform and display are egl_context's.
 #include <GL/glcorearb.h>
 
 #include <algorithm>
@@ -29,7 +28,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <limits>
-#include <map>
 #include <mutex>
 #include <string>
 #include <utility>
@@ -38,6 +36,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include "partgrasp/engine/egl_context.hpp"
 #include "partgrasp/engine/egl_info.hpp"
 #include "partgrasp/engine/error.hpp"
 #include "projector_backends.hpp"
@@ -64,84 +63,6 @@ std::string hex(unsigned value) {
   std::snprintf(buf, sizeof buf, "0x%04X", value);
   return buf;
 }
-
-std::string egl_error_text(EGLint code) {
-  static constexpr std::pair<EGLint, const char*> kNames[] = {
-      {EGL_SUCCESS, "EGL_SUCCESS"},
-      {EGL_NOT_INITIALIZED, "EGL_NOT_INITIALIZED"},
-      {EGL_BAD_ACCESS, "EGL_BAD_ACCESS"},
-      {EGL_BAD_ALLOC, "EGL_BAD_ALLOC"},
-      {EGL_BAD_ATTRIBUTE, "EGL_BAD_ATTRIBUTE"},
-      {EGL_BAD_CONFIG, "EGL_BAD_CONFIG"},
-      {EGL_BAD_CONTEXT, "EGL_BAD_CONTEXT"},
-      {EGL_BAD_CURRENT_SURFACE, "EGL_BAD_CURRENT_SURFACE"},
-      {EGL_BAD_DISPLAY, "EGL_BAD_DISPLAY"},
-      {EGL_BAD_MATCH, "EGL_BAD_MATCH"},
-      {EGL_BAD_NATIVE_PIXMAP, "EGL_BAD_NATIVE_PIXMAP"},
-      {EGL_BAD_NATIVE_WINDOW, "EGL_BAD_NATIVE_WINDOW"},
-      {EGL_BAD_PARAMETER, "EGL_BAD_PARAMETER"},
-      {EGL_BAD_SURFACE, "EGL_BAD_SURFACE"},
-      {EGL_CONTEXT_LOST, "EGL_CONTEXT_LOST"},
-  };
-  for (const auto& [value, name] : kNames)
-    if (value == code) return std::string(name) + " (" + hex(unsigned(code)) + ")";
-  return hex(unsigned(code));
-}
-
-// "egl: <call> failed: EGL_BAD_MATCH (0x3009)", with the calling thread's last EGL error.
-[[noreturn]] void throw_egl(const std::string& call) {
-  throw Unavailable("egl: " + call + " failed: " + egl_error_text(eglGetError()));
-}
-
-// Whether the space-separated extension list holds `name` as a whole token.
-bool has_extension(const char* list, std::string_view name) {
-  if (!list) return false;
-  std::string_view rest(list);
-  while (!rest.empty()) {
-    const std::size_t space = rest.find(' ');
-    if (rest.substr(0, space) == name) return true;
-    if (space == std::string_view::npos) break;
-    rest.remove_prefix(space + 1);
-  }
-  return false;
-}
-
-template <typename Fn>
-Fn egl_proc(const char* name) {
-  return reinterpret_cast<Fn>(eglGetProcAddress(name));
-}
-
-// ---------------------------------------------------------------------------------------------
-// Display reference counts. eglInitialize and eglTerminate do not count (EGL 1.5 §3.2) and an
-// implementation hands out one EGLDisplay per platform and native display, so two projectors
-// share a display: the last one to let go terminates it. Initialising under the same lock keeps
-// a terminate from racing a fresh initialise.
-
-class DisplayUsers {
- public:
-  static DisplayUsers& get() {
-    static DisplayUsers users;
-    return users;
-  }
-  void initialize(EGLDisplay display, EGLint* major, EGLint* minor, const std::string& what) {
-    std::lock_guard lock(mutex_);
-    if (!eglInitialize(display, major, minor)) throw_egl("eglInitialize(" + what + ")");
-    ++count_[display];
-  }
-  void release(EGLDisplay display) {
-    std::lock_guard lock(mutex_);
-    const auto it = count_.find(display);
-    if (it == count_.end()) return;
-    if (--it->second == 0) {
-      count_.erase(it);
-      eglTerminate(display);
-    }
-  }
-
- private:
-  std::mutex mutex_;
-  std::map<EGLDisplay, int> count_;
-};
 
 // ---------------------------------------------------------------------------------------------
 // The OpenGL entry points this backend uses, loaded with eglGetProcAddress.
@@ -210,9 +131,9 @@ struct GlApi {
   PARTGRASP_GL_FUNCTIONS(PARTGRASP_GL_MEMBER)
 #undef PARTGRASP_GL_MEMBER
 
-  void load() {
-#define PARTGRASP_GL_LOAD(type, name) \
-  name = egl_proc<type>("gl" #name);  \
+  void load(const EglContext& context) {
+#define PARTGRASP_GL_LOAD(type, name)                              \
+  name = reinterpret_cast<type>(context.proc_address("gl" #name)); \
   if (!name) throw Unavailable("egl: eglGetProcAddress(\"gl" #name "\") returned null");
     PARTGRASP_GL_FUNCTIONS(PARTGRASP_GL_LOAD)
 #undef PARTGRASP_GL_LOAD
@@ -236,266 +157,6 @@ struct GlApi {
 };
 
 #undef PARTGRASP_GL_FUNCTIONS
-
-// ---------------------------------------------------------------------------------------------
-// Platform choice and the context
-
-enum class PlatformChoice { automatic, device, surfaceless };
-
-PlatformChoice platform_choice_from_env() {
-  const char* value = std::getenv("PARTGRASP_EGL_PLATFORM");
-  if (!value || !*value || std::string_view(value) == "auto") return PlatformChoice::automatic;
-  if (std::string_view(value) == "device") return PlatformChoice::device;
-  if (std::string_view(value) == "surfaceless") return PlatformChoice::surfaceless;
-  throw InvalidInput(std::string("PARTGRASP_EGL_PLATFORM=") + value +
-                     ": expected device, surfaceless or auto");
-}
-
-struct PlatformCandidate {
-  EGLenum platform = EGL_PLATFORM_SURFACELESS_MESA;
-  EGLDeviceEXT device = EGL_NO_DEVICE_EXT;
-  int device_index = -1;
-  std::string description;  // for messages: "surfaceless", "device 1 (NVIDIA)"
-};
-
-// Makes `context` current on the calling thread for the scope's life, then restores what was
-// current before (another context of the caller's, or none) and the bound client API.
-class CurrentScope {
- public:
-  CurrentScope(EGLDisplay display, EGLSurface surface, EGLContext context) : display_(display) {
-    previous_api_ = eglQueryAPI();
-    previous_display_ = eglGetCurrentDisplay();
-    previous_context_ = eglGetCurrentContext();
-    previous_draw_ = eglGetCurrentSurface(EGL_DRAW);
-    previous_read_ = eglGetCurrentSurface(EGL_READ);
-    if (!eglBindAPI(EGL_OPENGL_API)) throw_egl("eglBindAPI(EGL_OPENGL_API)");
-    if (!eglMakeCurrent(display, surface, surface, context)) {
-      const EGLint error = eglGetError();
-      eglBindAPI(previous_api_);
-      throw Unavailable("egl: eglMakeCurrent failed: " + egl_error_text(error));
-    }
-  }
-  ~CurrentScope() {
-    if (previous_context_ != EGL_NO_CONTEXT) {
-      eglBindAPI(previous_api_);
-      eglMakeCurrent(previous_display_, previous_draw_, previous_read_, previous_context_);
-    } else {
-      eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
-      eglBindAPI(previous_api_);
-    }
-  }
-  CurrentScope(const CurrentScope&) = delete;
-  CurrentScope& operator=(const CurrentScope&) = delete;
-
- private:
-  EGLDisplay display_;
-  EGLenum previous_api_ = EGL_OPENGL_ES_API;
-  EGLDisplay previous_display_ = EGL_NO_DISPLAY;
-  EGLContext previous_context_ = EGL_NO_CONTEXT;
-  EGLSurface previous_draw_ = EGL_NO_SURFACE, previous_read_ = EGL_NO_SURFACE;
-};
-
-// One EGL display reference and one OpenGL 4.5 core context on it, with its entry points.
-class EglContext {
- public:
-  // Tries the platforms in the order PARTGRASP_EGL_PLATFORM asks for; throws Unavailable
-  // listing why each one failed.
-  static std::unique_ptr<EglContext> open() {
-    const PlatformChoice choice = platform_choice_from_env();
-    const char* client_extensions = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
-    if (!client_extensions) throw_egl("eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS)");
-
-    std::vector<PlatformCandidate> hardware, software;
-    std::vector<std::string> failures;
-    if (choice != PlatformChoice::surfaceless)
-      list_devices(client_extensions, hardware, software, failures);
-    PlatformCandidate surfaceless;
-    surfaceless.description = "surfaceless";
-    const bool have_surfaceless = has_extension(client_extensions, "EGL_MESA_platform_surfaceless");
-    if (!have_surfaceless && choice != PlatformChoice::device)
-      failures.push_back("surfaceless: EGL_MESA_platform_surfaceless is not offered");
-
-    // Device platform first where a real device is listed (on a machine with an NVIDIA GPU
-    // Mesa's surfaceless display would be llvmpipe); Mesa's software device only as a last
-    // resort or when asked for.
-    std::vector<PlatformCandidate> order;
-    if (choice != PlatformChoice::surfaceless) order = hardware;
-    if (choice != PlatformChoice::device && have_surfaceless) order.push_back(surfaceless);
-    if (choice != PlatformChoice::surfaceless)
-      order.insert(order.end(), software.begin(), software.end());
-
-    for (const PlatformCandidate& candidate : order) {
-      try {
-        return std::unique_ptr<EglContext>(new EglContext(candidate));
-      } catch (const Unavailable& e) {
-        std::string_view why = e.what();
-        if (why.starts_with("egl: ")) why.remove_prefix(5);
-        failures.push_back(candidate.description + ": " + std::string(why));
-      }
-    }
-    std::string message = "egl: no OpenGL 4.5 core context could be made";
-    if (choice != PlatformChoice::automatic)
-      message += std::string(" (PARTGRASP_EGL_PLATFORM=") +
-                 (choice == PlatformChoice::device ? "device" : "surfaceless") + ")";
-    for (std::size_t i = 0; i < failures.size(); ++i) message += (i ? "; " : ": ") + failures[i];
-    if (failures.empty()) message += ": no EGL platform to try";
-    throw Unavailable(message);
-  }
-
-  ~EglContext() { destroy(); }
-  EglContext(const EglContext&) = delete;
-  EglContext& operator=(const EglContext&) = delete;
-
-  CurrentScope make_current() const { return CurrentScope(display_, surface_, context_); }
-  const GlApi& gl() const { return gl_; }
-  const EglRendererInfo& info() const { return info_; }
-
- private:
-  static void list_devices(const char* client_extensions, std::vector<PlatformCandidate>& hardware,
-                           std::vector<PlatformCandidate>& software,
-                           std::vector<std::string>& failures) {
-    if (!has_extension(client_extensions, "EGL_EXT_platform_device") ||
-        !(has_extension(client_extensions, "EGL_EXT_device_enumeration") ||
-          has_extension(client_extensions, "EGL_EXT_device_base"))) {
-      failures.push_back(
-          "device: EGL_EXT_platform_device / EGL_EXT_device_enumeration not offered");
-      return;
-    }
-    const auto query_devices = egl_proc<PFNEGLQUERYDEVICESEXTPROC>("eglQueryDevicesEXT");
-    const auto query_string = egl_proc<PFNEGLQUERYDEVICESTRINGEXTPROC>("eglQueryDeviceStringEXT");
-    if (!query_devices) {
-      failures.push_back("device: eglGetProcAddress(\"eglQueryDevicesEXT\") returned null");
-      return;
-    }
-    EGLint count = 0;
-    if (!query_devices(0, nullptr, &count)) {
-      failures.push_back("device: eglQueryDevicesEXT failed: " + egl_error_text(eglGetError()));
-      return;
-    }
-    std::vector<EGLDeviceEXT> devices(std::max<EGLint>(count, 0));
-    if (count > 0 && !query_devices(count, devices.data(), &count)) {
-      failures.push_back("device: eglQueryDevicesEXT failed: " + egl_error_text(eglGetError()));
-      return;
-    }
-    devices.resize(std::max<EGLint>(count, 0));
-    if (devices.empty()) failures.push_back("device: eglQueryDevicesEXT lists no device");
-    for (std::size_t i = 0; i < devices.size(); ++i) {
-      const char* extensions = query_string ? query_string(devices[i], EGL_EXTENSIONS) : nullptr;
-      PlatformCandidate c;
-      c.platform = EGL_PLATFORM_DEVICE_EXT;
-      c.device = devices[i];
-      c.device_index = int(i);
-      const bool is_software = has_extension(extensions, "EGL_MESA_device_software");
-      c.description = "device " + std::to_string(i) +
-                      (is_software                                       ? " (Mesa software)"
-                       : has_extension(extensions, "EGL_NV_device_cuda") ? " (NVIDIA)"
-                                                                         : "");
-      (is_software ? software : hardware).push_back(c);
-    }
-  }
-
-  explicit EglContext(const PlatformCandidate& candidate) {
-    try {
-      init(candidate);
-    } catch (...) {
-      destroy();  // the destructor does not run for a constructor that throws
-      throw;
-    }
-  }
-
-  void destroy() {
-    if (surface_ != EGL_NO_SURFACE) eglDestroySurface(display_, surface_);
-    if (context_ != EGL_NO_CONTEXT) eglDestroyContext(display_, context_);
-    if (display_initialized_) DisplayUsers::get().release(display_);
-    surface_ = EGL_NO_SURFACE;
-    context_ = EGL_NO_CONTEXT;
-    display_initialized_ = false;
-  }
-
-  void init(const PlatformCandidate& candidate) {
-    const auto get_platform_display =
-        egl_proc<PFNEGLGETPLATFORMDISPLAYEXTPROC>("eglGetPlatformDisplayEXT");
-    if (!get_platform_display)
-      throw Unavailable("egl: eglGetProcAddress(\"eglGetPlatformDisplayEXT\") returned null");
-    const bool on_device = candidate.platform == EGL_PLATFORM_DEVICE_EXT;
-    display_ = on_device ? get_platform_display(EGL_PLATFORM_DEVICE_EXT, candidate.device, nullptr)
-                         : get_platform_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY,
-                                                nullptr);
-    if (display_ == EGL_NO_DISPLAY) throw_egl("eglGetPlatformDisplayEXT");
-    EGLint major = 0, minor = 0;
-    DisplayUsers::get().initialize(display_, &major, &minor, candidate.description);
-    display_initialized_ = true;
-
-    // eglBindAPI is per thread: bind for the creation calls, then leave the caller's API.
-    const EGLenum caller_api = eglQueryAPI();
-    struct RestoreApi {
-      EGLenum api;
-      ~RestoreApi() { eglBindAPI(api); }
-    } restore_api{caller_api};
-    if (!eglBindAPI(EGL_OPENGL_API)) throw_egl("eglBindAPI(EGL_OPENGL_API)");
-
-    // Without EGL_KHR_no_config_context / EGL_KHR_surfaceless_context fall back to a config
-    // and a 1x1 pbuffer; all rendering goes to framebuffer objects either way.
-    const char* extensions = eglQueryString(display_, EGL_EXTENSIONS);
-    const bool surfaceless_context = has_extension(extensions, "EGL_KHR_surfaceless_context");
-    const bool no_config = has_extension(extensions, "EGL_KHR_no_config_context") ||
-                           has_extension(extensions, "EGL_MESA_configless_context");
-    EGLConfig config = EGL_NO_CONFIG_KHR;
-    if (!no_config || !surfaceless_context) {
-      const EGLint config_attribs[] = {EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_SURFACE_TYPE,
-                                       surfaceless_context ? 0 : EGL_PBUFFER_BIT, EGL_NONE};
-      EGLint found = 0;
-      if (!eglChooseConfig(display_, config_attribs, &config, 1, &found))
-        throw_egl("eglChooseConfig");
-      if (found < 1) throw Unavailable("egl: eglChooseConfig found no OpenGL config");
-    }
-    const EGLint context_attribs[] = {EGL_CONTEXT_MAJOR_VERSION,
-                                      4,
-                                      EGL_CONTEXT_MINOR_VERSION,
-                                      5,
-                                      EGL_CONTEXT_OPENGL_PROFILE_MASK,
-                                      EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
-                                      EGL_NONE};
-    context_ = eglCreateContext(display_, config, EGL_NO_CONTEXT, context_attribs);
-    if (context_ == EGL_NO_CONTEXT) throw_egl("eglCreateContext(OpenGL 4.5 core)");
-    if (!surfaceless_context) {
-      const EGLint pbuffer_attribs[] = {EGL_WIDTH, 1, EGL_HEIGHT, 1, EGL_NONE};
-      surface_ = eglCreatePbufferSurface(display_, config, pbuffer_attribs);
-      if (surface_ == EGL_NO_SURFACE) throw_egl("eglCreatePbufferSurface");
-    }
-
-    const CurrentScope current = make_current();
-    gl_.load();
-    GLint gl_major = 0, gl_minor = 0;
-    gl_.GetIntegerv(GL_MAJOR_VERSION, &gl_major);
-    gl_.GetIntegerv(GL_MINOR_VERSION, &gl_minor);
-    if (gl_major * 10 + gl_minor < 45)
-      throw Unavailable("egl: the context is OpenGL " + std::to_string(gl_major) + "." +
-                        std::to_string(gl_minor) + ", expected 4.5 or later");
-    const auto gl_string = [&](GLenum name) {
-      const GLubyte* s = gl_.GetString(name);
-      return s ? std::string(reinterpret_cast<const char*>(s)) : std::string();
-    };
-    const auto egl_string = [&](EGLint name) {
-      const char* s = eglQueryString(display_, name);
-      return s ? std::string(s) : std::string();
-    };
-    info_.platform = on_device ? "device" : "surfaceless";
-    info_.device_index = candidate.device_index;
-    info_.egl_vendor = egl_string(EGL_VENDOR);
-    info_.egl_version = egl_string(EGL_VERSION);
-    info_.gl_vendor = gl_string(GL_VENDOR);
-    info_.gl_renderer = gl_string(GL_RENDERER);
-    info_.gl_version = gl_string(GL_VERSION);
-  }
-
-  EGLDisplay display_ = EGL_NO_DISPLAY;
-  bool display_initialized_ = false;
-  EGLContext context_ = EGL_NO_CONTEXT;
-  EGLSurface surface_ = EGL_NO_SURFACE;
-  GlApi gl_;
-  EglRendererInfo info_;
-};
 
 // ---------------------------------------------------------------------------------------------
 // Shaders. The arithmetic is written out in the CPU splatter's order and marked `precise`, so
@@ -700,9 +361,10 @@ float finite_clip(float value, float if_nan) {
 
 class EglProjector final : public Projector {
  public:
-  EglProjector() : context_(EglContext::open()) {
-    const CurrentScope current = context_->make_current();
-    const GlApi& gl = context_->gl();
+  EglProjector() : context_(EglContext::open(EglContext::Api::core_4_5, "egl")) {
+    const EglContext::Current current = context_->make_current();
+    gl_.load(*context_);
+    const GlApi& gl = gl_;
     program_ = link_program(gl);
     for (int u = 0; u < int(Uniform::count); ++u)
       uniform_[u] = gl.GetUniformLocation(program_, kUniformNames[u]);
@@ -738,8 +400,8 @@ class EglProjector final : public Projector {
   ~EglProjector() override {
     try {
       std::lock_guard lock(mutex_);
-      const CurrentScope current = context_->make_current();
-      const GlApi& gl = context_->gl();
+      const EglContext::Current current = context_->make_current();
+      const GlApi& gl = gl_;
       release_targets();
       gl.DeleteFramebuffers(2, framebuffers_);
       gl.DeleteBuffers(3, buffers_);
@@ -780,7 +442,7 @@ class EglProjector final : public Projector {
 
     {
       std::lock_guard lock(mutex_);
-      const CurrentScope current = context_->make_current();
+      const EglContext::Current current = context_->make_current();
       render(cloud, cameras, options, depth_exponent, out);
     }
 
@@ -832,7 +494,7 @@ class EglProjector final : public Projector {
   void ensure_targets(int w, int h, int layers) const {
     if (target_width_ == w && target_height_ == h && target_layers_ >= layers) return;
     release_targets();
-    const GlApi& gl = context_->gl();
+    const GlApi& gl = gl_;
     gl.GenTextures(4, targets_);
     const GLenum formats[4] = {GL_R32I, GL_R32F, GL_DEPTH_COMPONENT32F, GL_DEPTH_COMPONENT32F};
     for (int k = 0; k < 4; ++k) {
@@ -869,7 +531,7 @@ class EglProjector final : public Projector {
   }
 
   void check_framebuffer(const char* what) const {
-    const GLenum status = context_->gl().CheckFramebufferStatus(GL_FRAMEBUFFER);
+    const GLenum status = gl_.CheckFramebufferStatus(GL_FRAMEBUFFER);
     if (status != GL_FRAMEBUFFER_COMPLETE)
       throw Unavailable(std::string("egl: the ") + what +
                         " framebuffer is incomplete: " + hex(status));
@@ -877,7 +539,7 @@ class EglProjector final : public Projector {
 
   void release_targets() const {
     if (target_layers_ == 0) return;
-    context_->gl().DeleteTextures(4, targets_);
+    gl_.DeleteTextures(4, targets_);
     std::fill(std::begin(targets_), std::end(targets_), 0u);
     target_width_ = target_height_ = target_layers_ = 0;
   }
@@ -887,7 +549,7 @@ class EglProjector final : public Projector {
   void render(const SurfelCloud& cloud, std::span<const Camera> cameras,
               const ProjectOptions& options, const std::vector<int>& depth_exponent,
               ImageBatch& out) const {
-    const GlApi& gl = context_->gl();
+    const GlApi& gl = gl_;
     const int w = out.width, h = out.height, V = out.views;
     if (w > max_width_ || h > max_height_)
       throw Unavailable("egl: image size " + std::to_string(w) + "x" + std::to_string(h) +
@@ -991,6 +653,7 @@ class EglProjector final : public Projector {
   static constexpr int kIndex = 0, kDepth = 1, kNearest = 2, kFirst = 3;  // targets_
 
   std::unique_ptr<EglContext> context_;
+  GlApi gl_;
   // A GL context is current on one thread at a time: project() calls take turns.
   mutable std::mutex mutex_;
   GLuint program_ = 0, vertex_array_ = 0;
@@ -1011,7 +674,7 @@ std::unique_ptr<Projector> make_egl_projector() {
 }  // namespace detail
 
 EglRendererInfo egl_renderer_info() {
-  return detail::EglContext::open()->info();
+  return EglContext::open(EglContext::Api::core_4_5, "egl")->info();
 }
 
 }  // namespace partgrasp

@@ -12,7 +12,10 @@
 
 #include <gtest/gtest.h>
 
+#include "partgrasp/engine/camera.hpp"
 #include "partgrasp/engine/error.hpp"
+#include "partgrasp/engine/projector.hpp"
+#include "partgrasp/engine/surfel_cloud.hpp"
 #include "test_support.hpp"
 
 namespace partgrasp {
@@ -192,6 +195,34 @@ TEST(MujocoRender, OddWidthAndTwoRenderers) {
   EXPECT_TRUE(red_dominant(b.at(37, 50))) << rgb_text(b.at(37, 50));
   EXPECT_FALSE(red_dominant(b.at(2, 2))) << rgb_text(b.at(2, 2));
   EXPECT_EQ(a.rgb, a2.rgb);  // the same state renders the same picture
+}
+
+// MuJoCo's renderer and the engine's EGL projector share the EGL display (one per platform in
+// a process): letting go of one, in either order, leaves the other drawing.
+TEST(MujocoRender, SharesTheDisplayWithTheEglProjector) {
+  Scene scene;
+  ASSERT_TRUE(scene.model);
+  SurfelCloud cloud;
+  cloud.push_back({0, 0, 0}, {0, 0, 1}, 0.5f);  // a disc filling the middle of the view
+  const Camera camera = look_at(Intrinsics::square(32), {0, 0, 1}, {0, 0, 0}, {0, 1, 0});
+  for (int order = 0; order < 2; ++order) {
+    std::unique_ptr<Projector> projector;
+    try {
+      projector = make_projector("egl");
+    } catch (const Unavailable& e) {
+      if (allow_no_egl()) GTEST_SKIP() << "EGL unavailable: " << e.what();
+      FAIL() << e.what();
+    }
+    PARTGRASP_REQUIRE_RENDERER(renderer, scene.model.get(), 160, 120);
+    if (order == 0) {
+      projector.reset();
+      EXPECT_TRUE(red_dominant(renderer->render(scene.data.get(), camera_above()).at(60, 80)));
+    } else {
+      renderer.reset();
+      const ImageBatch images = projector->project(cloud, std::span(&camera, 1), {});
+      EXPECT_EQ(images.mask[std::size_t(16) * 32 + 16], 1);
+    }
+  }
 }
 
 TEST(MujocoRender, SizeAboveTheOffscreenBufferIsInvalidInput) {

@@ -213,8 +213,10 @@ std::string grasp_eval_json(const GraspEvalOptions& o, const GraspEvalResult& r)
           t.physics_success ? nlohmann::json(t.physics_outcome) : nlohmann::json(nullptr)},
          {"physics_detail",
           t.physics_success ? nlohmann::json(t.physics_detail) : nlohmann::json(nullptr)},
-         {"physics_wall_s", t.physics_wall_s},
-         {"physics_object_rise_m", t.physics_object_rise_m},
+         {"physics_wall_s",
+          t.physics_success ? nlohmann::json(t.physics_wall_s) : nlohmann::json(nullptr)},
+         {"physics_object_rise_m",
+          t.physics_success ? nlohmann::json(t.physics_object_rise_m) : nlohmann::json(nullptr)},
          {"planning_time_s", t.times.planning},
          {"total_time_s", t.times.total}});
   }

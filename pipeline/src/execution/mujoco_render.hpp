@@ -53,7 +53,7 @@ class MujocoOffscreenRenderer {
   RgbImage render(const mjData* d, const MujocoCamera& camera);
 
  private:
-  struct EglState;  // the EGL display, context and surface (mujoco_render.cpp)
+  struct EglState;  // the EGL context (engine/egl_context.hpp) and glPixelStorei
 
   const mjModel* model_;
   int width_, height_;
