@@ -487,7 +487,7 @@ PhysicsOutcome MujocoExecutor::simulate(const TimedTrajectory& trajectory, const
            : t < t_hold   ? "lift"
                           : "hold";
   };
-  std::vector<double> ctrl_q(std::size_t(robot.dof()));
+  std::vector<double> ctrl_q(std::size_t(robot.dof())), qd(std::size_t(robot.dof()));
   std::vector<double> z_at_lift(scene_.objects.size(), 0.0);  // centres of mass as the lift starts
   const int tool_site = mj_name2id(m, mjOBJ_SITE, "tool");
   double tool_z_at_lift = d->site_xpos[3 * tool_site + 2];
@@ -536,7 +536,7 @@ PhysicsOutcome MujocoExecutor::simulate(const TimedTrajectory& trajectory, const
     if (step == steps) break;
 
     // References at t.
-    std::vector<double> qd(std::size_t(robot.dof()), 0.0);
+    std::fill(qd.begin(), qd.end(), 0.0);
     if (t < t_approach) {
       ctrl_q = trajectory.positions.front();
     } else if (t < t_dwell) {
