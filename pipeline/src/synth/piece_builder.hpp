@@ -24,7 +24,7 @@ std::vector<std::size_t> straight_runs(const std::vector<Vec3>& centreline, doub
 
 // A round tube (add_tube's centreline and radii): one capsule per straight run, of the run's
 // largest radius. A trimmed end is a flat cap in the open (a leg's sole): its capsule stops one
-// radius short so the rounded end does not reach past the cap.
+// radius short and a prism fills the cut, so the end is flat as the mesh's cap is.
 void add_tube(std::vector<ConvexPiece>& out, const std::vector<Vec3>& centreline,
               const std::vector<double>& radii, std::int32_t label, bool trim_start, bool trim_end);
 
@@ -52,9 +52,9 @@ void add_rounded_rectangle_sweep(std::vector<ConvexPiece>& out, const std::vecto
 void add_revolved_solid(std::vector<ConvexPiece>& out, const std::vector<Vec2>& outline,
                         const LabelOfZ& label_of_z, const std::vector<double>& breaks);
 
-// A hollow vessel (hollow_profile's `outer` from the axis and `wall`): its floor as a 2M-gon
-// prism, its side as rings of thin boxes along the wall's mid-surface, one per straight run of
-// the profile and sector. `warp` (identity when empty) moves points after revolving (the jug's
+// A hollow vessel (hollow_profile's `outer` from the axis and `wall`): the floor's middle (out to
+// the profile's first point) as a 2M-gon prism, the rest as rings of thin boxes along the wall's
+// mid-surface (the floor's too), one per straight run of the profile and sector. `warp` (identity when empty) moves points after revolving (the jug's
 // spout): a box it moves is replaced by the hull of its moved corners.
 void add_revolved_shell(std::vector<ConvexPiece>& out, const std::vector<Vec2>& outer, double wall,
                         const LabelOfZ& label_of_z, const std::vector<double>& breaks,
