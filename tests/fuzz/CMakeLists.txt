@@ -16,11 +16,12 @@ add_library(partgrasp_fuzz_readers STATIC
   ${_engine}/src/mapped_file.cpp
   ${_engine}/src/error.cpp ${_engine}/src/tri_mesh.cpp ${_engine}/src/surfel_cloud.cpp
   ${_engine}/src/psb.cpp ${_engine}/src/depth_png.cpp ${_engine}/src/camera.cpp
-  ${_engine}/src/mesh_builder.cpp ${_engine}/src/view_set.cpp
+  ${_engine}/src/mesh_builder.cpp ${_engine}/src/view_set.cpp ${_engine}/src/convex_piece.cpp
   ${_kernels}/src/slabs.cpp ${_kernels}/src/runs.cpp ${_kernels}/src/label_transfer.cpp
   ${_kernels}/src/mask_view.cpp ${_kernels}/src/row_distance.cpp
   ${_pipeline}/src/motion/trajectory.cpp ${_pipeline}/src/synth/scene.cpp
-  ${_pipeline}/src/synth/object_families.cpp ${_pipeline}/src/scan/scan_path.cpp
+  ${_pipeline}/src/synth/object_families.cpp ${_pipeline}/src/synth/piece_builder.cpp
+  ${_pipeline}/src/scan/scan_path.cpp
   ${_pipeline}/src/recognition/dataset_file.cpp ${_pipeline}/src/recognition/bish_pa_params.cpp
   ${_pipeline}/src/version.cpp ${_pipeline}/src/motion/urdf_robot.cpp
   ${_pipeline}/src/motion/builtin_robot.cpp ${_pipeline}/src/motion/robot_model.cpp
