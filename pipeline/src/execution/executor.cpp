@@ -1,23 +1,14 @@
 #include "partgrasp/pipeline/execution/executor.hpp"
 
 #include <algorithm>
-#include <cstdio>
 #include <span>
 
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/pipeline/motion/kinematics.hpp"
 
+#include "seconds_text.hpp"
+
 namespace partgrasp {
-
-namespace {
-
-std::string seconds_text(double t) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.2f", t);
-  return buf;
-}
-
-}  // namespace
 
 GraspTask parse_grasp_task(std::string_view text, std::string_view option) {
   const std::size_t colon = text.find(':');

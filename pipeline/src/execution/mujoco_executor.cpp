@@ -14,6 +14,7 @@
 
 #include "mujoco_errors.hpp"
 #include "mujoco_render.hpp"
+#include "seconds_text.hpp"
 
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/engine/image_io.hpp"
@@ -70,12 +71,6 @@ bool is_finger(const CollisionShape& s) {
 double smoothstep(double s) {
   s = std::clamp(s, 0.0, 1.0);
   return s * s * (3 - 2 * s);
-}
-
-std::string seconds_text(double t) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.2f", t);
-  return buf;
 }
 
 }  // namespace
