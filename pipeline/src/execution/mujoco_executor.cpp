@@ -68,6 +68,15 @@ bool is_finger(const CollisionShape& s) {
   return s.closing_axis_L.squaredNorm() > 0;
 }
 
+// The robot's finger shapes, one finger body each in the model (physics_mjcf names them
+// finger_0, finger_1, ... in link and shape order).
+int finger_count(const RobotModel& robot) {
+  int n = 0;
+  for (const RobotLink& link : robot.links)
+    n += int(std::count_if(link.shapes.begin(), link.shapes.end(), is_finger));
+  return n;
+}
+
 double smoothstep(double s) {
   s = std::clamp(s, 0.0, 1.0);
   return s * s * (3 - 2 * s);
@@ -352,10 +361,7 @@ MujocoExecutor::MujocoExecutor(PhysicsScene scene, MujocoOptions options)
     M.owner_name.push_back("robot/" + l.name);
   }
   M.first_finger_owner = int(M.owner_name.size());
-  for (int g = 0; g < M.m->ngeom; ++g) {
-    const char* n = mj_id2name(M.m, mjOBJ_GEOM, g);
-    if (n && std::strncmp(n, "robot/finger_", 13) == 0) ++M.num_fingers;
-  }
+  M.num_fingers = finger_count(robot);
   for (int f = 0; f < M.num_fingers; ++f)
     M.owner_name.push_back("robot/finger_" + std::to_string(f));
   M.first_object_owner = int(M.owner_name.size());
