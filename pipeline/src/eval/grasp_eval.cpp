@@ -69,10 +69,10 @@ std::vector<Group> groups(const GraspEvalOptions& o, const GraspEvalResult& r) {
           ++g.successes;
         else
           ++g.failures[t.failure_cause];
-        if (t.physics_success) {
+        if (t.physics) {
           ++g.physics_trials;
-          g.physics_successes += *t.physics_success;
-          ++g.physics_outcomes[t.physics_outcome];
+          g.physics_successes += t.physics->success();
+          ++g.physics_outcomes[t.physics->outcome];
         }
       }
   return out;
@@ -174,13 +174,7 @@ GraspEvalResult evaluate_grasps(const GraspEvalOptions& options) {
           t.detail = r.detail;
           t.times = r.times;
           if (options.physics)
-            if (const auto p = physics_check(r, scene, ".", trial_physics_options(options, t))) {
-              t.physics_success = p->success();
-              t.physics_outcome = p->outcome;
-              t.physics_detail = p->detail;
-              t.physics_wall_s = p->wall_s;
-              t.physics_object_rise_m = p->object_rise_m;
-            }
+            t.physics = physics_check(r, scene, ".", trial_physics_options(options, t));
           result.trials.push_back(std::move(t));
           if (options.progress) options.progress(++done, total);
         }
@@ -194,31 +188,28 @@ GraspEvalResult evaluate_grasps(const GraspEvalOptions& options) {
 std::string grasp_eval_json(const GraspEvalOptions& o, const GraspEvalResult& r) {
   nlohmann::json trials = nlohmann::json::array();
   std::vector<const GraspTrial*> all;
+  const nlohmann::json null = nullptr;
   for (const GraspTrial& t : r.trials) {
     all.push_back(&t);
-    trials.push_back(
-        {{"category", t.category},
-         {"part", t.part},
-         {"scene", t.scene},
-         {"scene_seed", t.scene_seed},
-         {"other_category", t.other_category},
-         {"completeness", t.completeness},
-         {"viewpoint_filter", t.viewpoint_filter},
-         {"success", t.success},
-         {"failure_cause", t.success ? nlohmann::json(nullptr) : nlohmann::json(t.failure_cause)},
-         {"detail", t.detail},
-         {"physics_success",
-          t.physics_success ? nlohmann::json(*t.physics_success) : nlohmann::json(nullptr)},
-         {"physics_outcome",
-          t.physics_success ? nlohmann::json(t.physics_outcome) : nlohmann::json(nullptr)},
-         {"physics_detail",
-          t.physics_success ? nlohmann::json(t.physics_detail) : nlohmann::json(nullptr)},
-         {"physics_wall_s",
-          t.physics_success ? nlohmann::json(t.physics_wall_s) : nlohmann::json(nullptr)},
-         {"physics_object_rise_m",
-          t.physics_success ? nlohmann::json(t.physics_object_rise_m) : nlohmann::json(nullptr)},
-         {"planning_time_s", t.times.planning},
-         {"total_time_s", t.times.total}});
+    const PhysicsOutcome* p =
+        t.physics ? &*t.physics : nullptr;  // null fields where it did not run
+    trials.push_back({{"category", t.category},
+                      {"part", t.part},
+                      {"scene", t.scene},
+                      {"scene_seed", t.scene_seed},
+                      {"other_category", t.other_category},
+                      {"completeness", t.completeness},
+                      {"viewpoint_filter", t.viewpoint_filter},
+                      {"success", t.success},
+                      {"failure_cause", t.success ? null : nlohmann::json(t.failure_cause)},
+                      {"detail", t.detail},
+                      {"physics_success", p ? nlohmann::json(p->success()) : null},
+                      {"physics_outcome", p ? nlohmann::json(p->outcome) : null},
+                      {"physics_detail", p ? nlohmann::json(p->detail) : null},
+                      {"physics_wall_s", p ? nlohmann::json(p->wall_s) : null},
+                      {"physics_object_rise_m", p ? nlohmann::json(p->object_rise_m) : null},
+                      {"planning_time_s", t.times.planning},
+                      {"total_time_s", t.times.total}});
   }
   nlohmann::json summary = nlohmann::json::array();
   for (const Group& g : groups(o, r)) {

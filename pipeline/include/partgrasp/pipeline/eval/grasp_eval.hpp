@@ -46,11 +46,9 @@ struct GraspTrial {
   bool success = false;
   std::string failure_cause;  // "" on success
   std::string detail;
-  // The physics check (when GraspEvalOptions::physics): its verdict, absent when it did not run
-  // (physics off, or nothing was planned), and its outcome and seconds.
-  std::optional<bool> physics_success;
-  std::string physics_outcome, physics_detail;
-  double physics_wall_s = 0, physics_object_rise_m = 0;
+  // The physics check (when GraspEvalOptions::physics), absent when it did not run (physics
+  // off, or nothing was planned).
+  std::optional<PhysicsOutcome> physics;
   // times.planning: clusters → motion plan (the JSON's planning_time_s); times.scan: the scene's
   // one simulated scan, prorated by the frames this trial used.
   PipelineTimes times;
