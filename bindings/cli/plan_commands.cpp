@@ -130,16 +130,21 @@ int report(const PipelineResult& r, const PipelineOptions& o, const std::string&
   return 1;
 }
 
+// The frames the CLI writes of a physics run: 400x300 every 0.25 s, into `dir`.
+void set_report_frames(MujocoOptions& mo, const fs::path& dir) {
+  mo.frames_dir = dir;
+  mo.frame_width = 400;
+  mo.frame_height = 300;
+  mo.frame_period = 0.25;
+}
+
 // The MuJoCo check of a planned result, its frames in OUT/physics (nullopt: nothing planned).
 std::optional<PhysicsOutcome> run_physics(const PipelineResult& r, const Scene& scene,
                                           const fs::path& scene_dir, const fs::path& out) {
   if (isatty(STDERR_FILENO))
     std::cerr << "\r\033[Kphysics: MuJoCo plays the trajectory" << std::flush;
   MujocoOptions mo;
-  mo.frames_dir = out / "physics";
-  mo.frame_width = 400;
-  mo.frame_height = 300;
-  mo.frame_period = 0.25;
+  set_report_frames(mo, out / "physics");
   return physics_check(r, scene, scene_dir, mo);
 }
 
@@ -219,10 +224,7 @@ int run_eval_grasps(const PlanCommands::State& s) {
   o.physics = s.executor == "mujoco";
   if (!s.physics_frames.empty()) {
     if (!o.physics) throw InvalidInput("eval grasps: --physics-frames needs --executor mujoco");
-    o.physics_options.frames_dir = s.physics_frames;
-    o.physics_options.frame_width = 400;
-    o.physics_options.frame_height = 300;
-    o.physics_options.frame_period = 0.25;
+    set_report_frames(o.physics_options, s.physics_frames);
   }
   o.progress = progress_line("trials");
   const GraspEvalResult r = evaluate_grasps(o);
