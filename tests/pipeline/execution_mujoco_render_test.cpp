@@ -68,6 +68,16 @@ struct Scene {
     data.reset(mj_makeData(model.get()));
     mj_forward(model.get(), data.get());
   }
+
+  // Puts the box's centre at (x, y, z) and runs mj_forward.
+  void place_box(double x, double y, double z) {
+    mjModel* m = model.get();
+    const int qpos = m->jnt_qposadr[mj_name2id(m, mjOBJ_JOINT, "box_joint")];
+    data->qpos[qpos + 0] = x;  // free joint: x y z, then the quaternion
+    data->qpos[qpos + 1] = y;
+    data->qpos[qpos + 2] = z;
+    mj_forward(m, data.get());
+  }
 };
 
 // Straight down at the box from 1.5 m: the box fills the centre of the picture, the floor the
@@ -136,12 +146,9 @@ TEST(MujocoRender, FollowsTheStateOfTheData) {
   Scene scene;
   ASSERT_TRUE(scene.model);
   PARTGRASP_REQUIRE_RENDERER(renderer, scene.model.get(), 640, 480);
-  mjModel* m = scene.model.get();
   mjData* d = scene.data.get();
-  const int qpos = m->jnt_qposadr[mj_name2id(m, mjOBJ_JOINT, "box_joint")];
 
-  d->qpos[qpos + 0] = 1.5;  // free joint: x y z, then the quaternion
-  mj_forward(m, d);
+  scene.place_box(1.5, 0, 0.3);
   const RgbImage away = renderer->render(d, camera_above());
   EXPECT_FALSE(red_dominant(away.at(240, 320))) << rgb_text(away.at(240, 320));
   int red = 0;
@@ -149,8 +156,7 @@ TEST(MujocoRender, FollowsTheStateOfTheData) {
     for (int col = 0; col < away.width; ++col) red += red_dominant(away.at(row, col));
   EXPECT_EQ(red, 0);
 
-  d->qpos[qpos + 0] = 0.0;
-  mj_forward(m, d);
+  scene.place_box(0, 0, 0.3);
   const RgbImage back = renderer->render(d, camera_above());
   EXPECT_TRUE(red_dominant(back.at(240, 320))) << rgb_text(back.at(240, 320));
 }
@@ -161,12 +167,8 @@ TEST(MujocoRender, RowZeroIsTheTop) {
   Scene scene;
   ASSERT_TRUE(scene.model);
   PARTGRASP_REQUIRE_RENDERER(renderer, scene.model.get(), 320, 240);
-  mjModel* m = scene.model.get();
-  mjData* d = scene.data.get();
-  const int qpos = m->jnt_qposadr[mj_name2id(m, mjOBJ_JOINT, "box_joint")];
-  d->qpos[qpos + 1] = 0.3;
-  mj_forward(m, d);
-  const RgbImage image = renderer->render(d, camera_above());
+  scene.place_box(0, 0.3, 0.3);
+  const RgbImage image = renderer->render(scene.data.get(), camera_above());
   ASSERT_EQ(image.width, 320);
   ASSERT_EQ(image.height, 240);
   int top = 0, bottom = 0;
