@@ -7,17 +7,20 @@
 // matter; the order is a function of the data alone, so images are identical on any thread
 // count.
 //
-// Speed: the cloud is copied once into SoA planes; each view transforms all surfels and computes
-// their footprints in plain loops the compiler vectorises; a footprint is the spec's square
+// Speed: the cloud is copied once per call into SoA planes in Morton order and cut into
+// clusters of 32 neighbours, each with a bounding sphere. Each view bounds the clusters' spheres
+// in the image and draws them nearest first (a counting sort of their nearest depths); a cluster
+// whose nearest possible depth lies behind every pixel of its bound (the current depths, four at
+// a time, row by row with an early exit) is skipped before its surfels are transformed, which
+// drops much of an object's back side. A drawn cluster's surfels are transformed and their
+// footprints computed in plain loops the compiler vectorises; a footprint is the spec's square
 // clipped to a conservative bound of the disc's perspective image, so pixels the disc cannot
-// cover are rarely visited. The surfels with a footprint are then written as small records in
-// depth order (a counting sort), which the pixel loop reads in sequence. The pixel test runs four
-// pixels at a time (SSE2, the x86-64 baseline) with blended stores of depth and index, no branch
-// on the outcome, and a scalar path that performs the same float operations in the same order;
-// the mask and label images are derived from the index image once per view. Surfels are drawn
-// nearest first, and one whose nearest possible depth lies behind every pixel of its footprint
-// (the footprint's current depths, four at a time) is skipped, which drops most of an object's
-// back side before any pixel test.
+// cover are rarely visited, and a surfel hidden the same way as a cluster is skipped too. The
+// pixel test runs four pixels at a time (SSE2, the x86-64 baseline) with blended stores of
+// depth and index, no branch on the outcome, and a scalar path that performs the same float
+// operations in the same order; the mask and label images are derived from the index image once
+// per view. Skipping is conservative (a skipped surfel could not have won a pixel, ties
+// included), so it changes no image.
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -51,23 +54,105 @@ inline float bound_slack(float u) {
   return 0.02f + 4e-6f * std::fabs(u);
 }
 
-// The cloud as separate planes, made once per project() call.
-struct SoaCloud {
+// Surfels are drawn in clusters of up to kClusterSize neighbours (consecutive in Morton order):
+// a cluster hidden behind what is drawn already is skipped whole, before its surfels are
+// transformed, so most of a closed object's back side costs one bound per cluster.
+constexpr int kClusterSize = 32;
+
+// 30-bit Morton code of three 10-bit cell coordinates.
+inline std::uint32_t spread_bits_10(std::uint32_t v) {
+  v &= 0x3FF;
+  v = (v | (v << 16)) & 0x030000FF;
+  v = (v | (v << 8)) & 0x0300F00F;
+  v = (v | (v << 4)) & 0x030C30C3;
+  v = (v | (v << 2)) & 0x09249249;
+  return v;
+}
+
+// The surfel indices in Morton order of their positions on a 1024^3 grid over the cloud's
+// bounding cube; equal codes keep index order (stable radix sort), so the order is a function of
+// the data alone.
+std::vector<std::uint32_t> morton_order(const SurfelCloud& c) {
+  const std::size_t n = c.size();
+  float lo[3] = {std::numeric_limits<float>::infinity(), std::numeric_limits<float>::infinity(),
+                 std::numeric_limits<float>::infinity()};
+  float hi[3] = {-lo[0], -lo[1], -lo[2]};
+  for (std::size_t j = 0; j < n; ++j)
+    for (int a = 0; a < 3; ++a)
+      lo[a] = std::min(lo[a], c.positions[3 * j + a]),
+      hi[a] = std::max(hi[a], c.positions[3 * j + a]);
+  const float extent = std::max({hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]});
+  const float scale = extent > 0.f ? 1023.f / extent : 0.f;
+  std::vector<std::uint32_t> code(n), order(n), next(n);
+  for (std::size_t j = 0; j < n; ++j) {
+    std::uint32_t m = 0;
+    for (int a = 0; a < 3; ++a)
+      m |= spread_bits_10(std::uint32_t((c.positions[3 * j + a] - lo[a]) * scale)) << a;
+    code[j] = m;
+    order[j] = std::uint32_t(j);
+  }
+  std::vector<std::uint32_t> count(1025);
+  for (int shift = 0; shift < 30; shift += 10) {  // LSD radix sort, 10 bits a pass
+    std::fill(count.begin(), count.end(), 0u);
+    for (std::size_t j = 0; j < n; ++j) ++count[1 + ((code[order[j]] >> shift) & 0x3FF)];
+    for (int b = 0; b < 1024; ++b) count[b + 1] += count[b];
+    for (std::size_t j = 0; j < n; ++j) next[count[(code[order[j]] >> shift) & 0x3FF]++] = order[j];
+    order.swap(next);
+  }
+  return order;
+}
+
+// The cloud as separate planes in cluster order, made once per project() call, and each
+// cluster's bounding sphere (world frame): every disc of the cluster lies inside it.
+struct ClusteredCloud {
   std::vector<float> x, y, z, nx, ny, nz, r;
-  std::vector<std::int16_t> label_by_id;  // label of surfel j at j + 1; [0] = kNoLabel
-  SoaCloud(const SurfelCloud& c, float radius_scale) {
+  std::vector<std::int32_t> id;            // the surfel's index in the caller's cloud
+  std::vector<float> cx, cy, cz, c_bound;  // cluster k holds entries [k, k + 1) * kClusterSize
+  std::vector<std::int16_t> label_by_id;   // label of surfel j at j + 1; [0] = kNoLabel
+
+  ClusteredCloud(const SurfelCloud& c, float radius_scale) {
     const std::size_t n = c.size();
+    const std::vector<std::uint32_t> order = morton_order(c);
     for (auto* v : {&x, &y, &z, &nx, &ny, &nz, &r}) v->resize(n);
-    for (std::size_t j = 0; j < n; ++j) {
-      x[j] = c.positions[3 * j], y[j] = c.positions[3 * j + 1], z[j] = c.positions[3 * j + 2];
-      nx[j] = c.normals[3 * j], ny[j] = c.normals[3 * j + 1], nz[j] = c.normals[3 * j + 2];
-      r[j] = c.radii[j] * radius_scale;
+    id.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t j = order[i];
+      x[i] = c.positions[3 * j], y[i] = c.positions[3 * j + 1], z[i] = c.positions[3 * j + 2];
+      nx[i] = c.normals[3 * j], ny[i] = c.normals[3 * j + 1], nz[i] = c.normals[3 * j + 2];
+      r[i] = c.radii[j] * radius_scale;
+      id[i] = std::int32_t(j);
+    }
+    const std::size_t clusters = (n + kClusterSize - 1) / kClusterSize;
+    for (auto* v : {&cx, &cy, &cz, &c_bound}) v->resize(clusters);
+    for (std::size_t k = 0; k < clusters; ++k) {
+      const std::size_t begin = k * kClusterSize, end = std::min(n, begin + kClusterSize);
+      float lo[3] = {x[begin], y[begin], z[begin]}, hi[3] = {lo[0], lo[1], lo[2]};
+      for (std::size_t i = begin; i < end; ++i) {
+        lo[0] = std::min(lo[0], x[i]), hi[0] = std::max(hi[0], x[i]);
+        lo[1] = std::min(lo[1], y[i]), hi[1] = std::max(hi[1], y[i]);
+        lo[2] = std::min(lo[2], z[i]), hi[2] = std::max(hi[2], z[i]);
+      }
+      const float mx = 0.5f * (lo[0] + hi[0]), my = 0.5f * (lo[1] + hi[1]),
+                  mz = 0.5f * (lo[2] + hi[2]);
+      float bound = 0.f;
+      for (std::size_t i = begin; i < end; ++i) {
+        const float dx = x[i] - mx, dy = y[i] - my, dz = z[i] - mz;
+        bound = std::max(bound, std::sqrt(dx * dx + dy * dy + dz * dz) + r[i]);
+      }
+      // A margin far above float rounding of the bound and of the camera transform.
+      const float size = std::max({std::fabs(mx), std::fabs(my), std::fabs(mz), bound});
+      cx[k] = mx, cy[k] = my, cz[k] = mz, c_bound[k] = bound * (1.f + 1e-4f) + 1e-5f * size;
     }
     if (c.has_labels()) {
       label_by_id.resize(n + 1);
       label_by_id[0] = ImageBatch::kNoLabel;
       for (std::size_t j = 0; j < n; ++j) label_by_id[j + 1] = std::int16_t(c.labels[j]);
     }
+  }
+  std::size_t clusters() const { return cx.size(); }
+  std::size_t cluster_begin(std::size_t k) const { return k * kClusterSize; }
+  std::size_t cluster_end(std::size_t k) const {
+    return std::min(x.size(), (k + 1) * kClusterSize);
   }
 };
 
@@ -153,76 +238,120 @@ inline int floor_to_int(float x) {
   }
 }
 
-// One surfel with a footprint, as the depth-order pass writes it: the loop reads these in
-// sequence and gathers a surfel's geometry from the planes only when it draws the surfel.
-constexpr int kMaxImageSide = 32767;
-struct Splat {
-  std::int16_t c_lo, c_hi, r_lo, r_hi;  // pixel footprint, clamped to the image
-  float z_near;                         // no point of the disc is nearer (z_min)
-  std::uint32_t j;                      // the surfel
-};
+// The pixel bounds and nearest depth of every cluster's bounding sphere in one camera, in one
+// branch-free loop like compute_footprints. The bounds contain the footprint of every surfel of
+// the cluster: the sphere's bounding box contains each disc's, and the ratio bounds grow with the
+// box. A sphere reaching the camera's plane (z_near <= 0) gets the whole image. A cluster all
+// of whose centres lie outside the clip range gets c_lo > c_hi.
+[[gnu::noinline]] void compute_cluster_bounds(
+    const float* __restrict wx, const float* __restrict wy, const float* __restrict wz,
+    const float* __restrict wb, std::int32_t* __restrict o_clo, std::int32_t* __restrict o_chi,
+    std::int32_t* __restrict o_rlo, std::int32_t* __restrict o_rhi, float* __restrict o_znear,
+    std::size_t n, const Eigen::Matrix3f& R, const Eigen::Vector3f& t, const Intrinsics& K,
+    float near, float far) {
+  const float fx = K.fx, fy = K.fy, cx = K.cx, cy = K.cy;
+  const int last_col = K.width - 1, last_row = K.height - 1;
+  const float r00 = R(0, 0), r01 = R(0, 1), r02 = R(0, 2), r10 = R(1, 0), r11 = R(1, 1),
+              r12 = R(1, 2), r20 = R(2, 0), r21 = R(2, 1), r22 = R(2, 2);
+  const float t0 = t.x(), t1 = t.y(), t2 = t.z();
+  for (std::size_t k = 0; k < n; ++k) {
+    const float px = r00 * wx[k] + r01 * wy[k] + r02 * wz[k] + t0;
+    const float py = r10 * wx[k] + r11 * wy[k] + r12 * wz[k] + t1;
+    const float pz = r20 * wx[k] + r21 * wy[k] + r22 * wz[k] + t2;
+    const float b = wb[k];
+    const bool kept = (pz + b > 0.f) & (pz + b >= near) & (pz - b <= far);
+    const float z0 = pz - b, z1 = pz + b;
+    const float inv_z0 = 1.f / z0, inv_z1 = 1.f / z1;
+    const bool bounded = z0 > 0.f;
+    const float ax0 = std::min((px - b) * inv_z0, (px - b) * inv_z1);
+    const float ax1 = std::max((px + b) * inv_z0, (px + b) * inv_z1);
+    const float ay0 = std::min((py - b) * inv_z0, (py - b) * inv_z1);
+    const float ay1 = std::max((py + b) * inv_z0, (py + b) * inv_z1);
+    const float bu0 = fx * ax0 + cx, bu1 = fx * ax1 + cx, bv0 = fy * ay0 + cy, bv1 = fy * ay1 + cy;
+    // Twice the surfels' slack, and a pixel's hundredth: the surfels' bounds are rounded too.
+    const float ul = bu0 - 2.f * bound_slack(bu0) - 0.01f,
+                uh = bu1 + 2.f * bound_slack(bu1) + 0.01f;
+    const float vl = bv0 - 2.f * bound_slack(bv0) - 0.01f,
+                vh = bv1 + 2.f * bound_slack(bv1) + 0.01f;
+    const int c_lo = bounded ? std::max(0, ceil_to_int(ul - 0.5f)) : 0;
+    const int c_hi = bounded ? std::min(last_col, floor_to_int(uh - 0.5f)) : last_col;
+    o_clo[k] = kept ? c_lo : 1, o_chi[k] = kept ? c_hi : 0;
+    o_rlo[k] = bounded ? std::max(0, ceil_to_int(vl - 0.5f)) : 0;
+    o_rhi[k] = bounded ? std::min(last_row, floor_to_int(vh - 0.5f)) : last_row;
+    o_znear[k] = z0;
+  }
+}
 
-// Per-thread scratch for one view: the cloud in the camera frame, each surfel's footprint
-// (c_lo > c_hi marks a culled surfel) and the drawn surfels as records in depth order.
+// Footprint bounds pass through floats clamped to +-1e6 px (ceil_to_int): a side up to this
+// keeps them exact and far inside the clamp.
+constexpr int kMaxImageSide = 65536;
+
+// Per-thread scratch for one view: each cluster's bounds, the clusters to draw nearest first,
+// and the surfels of the cluster being drawn, in the camera frame with their footprints.
 struct ViewScratch {
-  std::vector<float> x, y, z, nx, ny, nz, z_min, lx;
-  std::vector<std::int32_t> c_lo, c_hi, r_lo, r_hi;  // pixel footprint; c_lo > c_hi: culled
-  std::vector<std::uint32_t> bucket_start;
-  std::vector<Splat> splats;
+  std::vector<std::int32_t> k_clo, k_chi, k_rlo, k_rhi;  // cluster bounds; k_clo > k_chi: none
+  std::vector<float> k_znear;
+  std::vector<std::uint32_t> bucket_start, order;  // the clusters to draw, nearest first
+  alignas(64) float x[kClusterSize], y[kClusterSize], z[kClusterSize];
+  alignas(64) float nx[kClusterSize], ny[kClusterSize], nz[kClusterSize], z_min[kClusterSize];
+  alignas(64) std::int32_t c_lo[kClusterSize], c_hi[kClusterSize];
+  alignas(64) std::int32_t r_lo[kClusterSize], r_hi[kClusterSize];
+  std::vector<float> lx;  // camera-frame ray x per column, 3 spare entries for the 4-wide path
 
-  bool drawn(std::size_t j) const { return (c_lo[j] <= c_hi[j]) & (r_lo[j] <= r_hi[j]); }
-
-  // The surfels with a footprint, nearest first by z_min in 1024 depth buckets (a counting
-  // sort: O(N)). The order makes the skipping of hidden surfels effective; the images depend on
-  // it only through chains of ties (above).
-  void order_front_to_back() {
+  // The clusters whose bounds meet rows [row0, row1), nearest first by z_near in 1024 depth
+  // buckets (a counting sort: O(clusters)). The order makes the skipping of hidden clusters and
+  // surfels effective; the images depend on it only through chains of ties (above).
+  void order_clusters(int row0, int row1) {
     constexpr int kBuckets = 1024;
-    const std::size_t n = z.size();
+    const std::size_t n = k_znear.size();
+    const auto meets = [&](std::size_t k) {
+      return (k_clo[k] <= k_chi[k]) & (k_rlo[k] < row1) & (k_rhi[k] >= row0) &
+             (k_rlo[k] <= k_rhi[k]);
+    };
     float lo = std::numeric_limits<float>::infinity(), hi = -lo;
-    for (std::size_t j = 0; j < n; ++j)
-      if (drawn(j)) lo = std::min(lo, z_min[j]), hi = std::max(hi, z_min[j]);
-    splats.clear();
+    for (std::size_t k = 0; k < n; ++k)
+      if (meets(k)) lo = std::min(lo, k_znear[k]), hi = std::max(hi, k_znear[k]);
+    order.clear();
     if (!(lo <= hi)) return;
     const float scale = hi > lo ? (kBuckets - 1) / (hi - lo) : 0.f;
     bucket_start.assign(kBuckets + 1, 0);
-    for (std::size_t j = 0; j < n; ++j)
-      if (drawn(j)) ++bucket_start[1 + int((z_min[j] - lo) * scale)];
+    for (std::size_t k = 0; k < n; ++k)
+      if (meets(k)) ++bucket_start[1 + int((k_znear[k] - lo) * scale)];
     for (int b = 0; b < kBuckets; ++b) bucket_start[b + 1] += bucket_start[b];
-    splats.resize(bucket_start[kBuckets]);
-    for (std::size_t j = 0; j < n; ++j) {
-      if (!drawn(j)) continue;
-      Splat& sp = splats[bucket_start[int((z_min[j] - lo) * scale)]++];
-      sp.c_lo = std::int16_t(c_lo[j]), sp.c_hi = std::int16_t(c_hi[j]);
-      sp.r_lo = std::int16_t(r_lo[j]), sp.r_hi = std::int16_t(r_hi[j]);
-      sp.z_near = z_min[j];
-      sp.j = std::uint32_t(j);
-    }
+    order.resize(bucket_start[kBuckets]);
+    for (std::size_t k = 0; k < n; ++k)
+      if (meets(k)) order[bucket_start[int((k_znear[k] - lo) * scale)]++] = std::uint32_t(k);
   }
 
-  void prepare(const SoaCloud& s, const Camera& cam, const ProjectOptions& opt) {
-    const std::size_t n = s.x.size();
-    for (auto* v : {&x, &y, &z, &nx, &ny, &nz, &z_min}) v->resize(n);
-    for (auto* v : {&c_lo, &c_hi, &r_lo, &r_hi}) v->resize(n);
+  void prepare(const ClusteredCloud& s, const Camera& cam, const ProjectOptions& opt, int row0,
+               int row1) {
+    const std::size_t n = s.clusters();
+    for (auto* v : {&k_clo, &k_chi, &k_rlo, &k_rhi}) v->resize(n);
+    k_znear.resize(n);
+    const Eigen::Isometry3f X_CW = cam.X_CW();
+    compute_cluster_bounds(s.cx.data(), s.cy.data(), s.cz.data(), s.c_bound.data(), k_clo.data(),
+                           k_chi.data(), k_rlo.data(), k_rhi.data(), k_znear.data(), n,
+                           X_CW.linear(), X_CW.translation(), cam.K, opt.near_clip, opt.far_clip);
+    order_clusters(row0, row1);
+    lx.resize(cam.K.width + 3);
+    for (int col = 0; col < cam.K.width + 3; ++col) lx[col] = (col + 0.5f - cam.K.cx) / cam.K.fx;
+  }
+
+  // Surfels [begin, end) of the cloud into the camera frame, with their footprints.
+  void transform_cluster(const ClusteredCloud& s, std::size_t begin, std::size_t end,
+                         const Camera& cam, const ProjectOptions& opt) {
     const Eigen::Isometry3f X_CW = cam.X_CW();
     const Eigen::Matrix3f R = X_CW.linear();
     const Eigen::Vector3f t = X_CW.translation();
-    const float fx = cam.K.fx, cx = cam.K.cx;
-    const float near = opt.near_clip, far = opt.far_clip;
-    const bool back_face = opt.back_face_culling;
-    // Plain loops over restrict-qualified planes, without calls or branches: these vectorise.
+    const std::size_t n = end - begin;
     const float r00 = R(0, 0), r01 = R(0, 1), r02 = R(0, 2), r10 = R(1, 0), r11 = R(1, 1),
                 r12 = R(1, 2), r20 = R(2, 0), r21 = R(2, 1), r22 = R(2, 2);
-    const float t0 = t.x(), t1 = t.y(), t2 = t.z();
-    rotate_planes(r00, r01, r02, r10, r11, r12, r20, r21, r22, t0, t1, t2, s.x.data(), s.y.data(),
-                  s.z.data(), x.data(), y.data(), z.data(), n);
-    rotate_planes(r00, r01, r02, r10, r11, r12, r20, r21, r22, 0.f, 0.f, 0.f, s.nx.data(),
-                  s.ny.data(), s.nz.data(), nx.data(), ny.data(), nz.data(), n);
-    compute_footprints(x.data(), y.data(), z.data(), nx.data(), ny.data(), nz.data(), s.r.data(),
-                       c_lo.data(), c_hi.data(), r_lo.data(), r_hi.data(), z_min.data(), n, cam.K,
-                       near, far, back_face);
-    // Camera-frame ray x per column, with 3 spare entries for the 4-wide path.
-    lx.resize(cam.K.width + 3);
-    for (int col = 0; col < cam.K.width + 3; ++col) lx[col] = (col + 0.5f - cx) / fx;
+    rotate_planes(r00, r01, r02, r10, r11, r12, r20, r21, r22, t.x(), t.y(), t.z(),
+                  s.x.data() + begin, s.y.data() + begin, s.z.data() + begin, x, y, z, n);
+    rotate_planes(r00, r01, r02, r10, r11, r12, r20, r21, r22, 0.f, 0.f, 0.f, s.nx.data() + begin,
+                  s.ny.data() + begin, s.nz.data() + begin, nx, ny, nz, n);
+    compute_footprints(x, y, z, nx, ny, nz, s.r.data() + begin, c_lo, c_hi, r_lo, r_hi, z_min, n,
+                       cam.K, opt.near_clip, opt.far_clip, opt.back_face_culling);
   }
 };
 
@@ -232,14 +361,16 @@ struct ViewScratch {
 inline bool footprint_nearer_than(float z, int c_lo, int c_hi, int r_lo, int r_hi,
                                   const float* depth, int w) {
 #if defined(__SSE2__)
-  __m128 m = _mm_setzero_ps();
+  const __m128 zz = _mm_set1_ps(z);
   for (int row = r_lo; row <= r_hi; ++row) {
     const float* d = depth + std::size_t(row) * w;
+    __m128 m = _mm_setzero_ps();
     int col = c_lo;
     for (; col <= c_hi && col + 4 <= w; col += 4) m = _mm_max_ps(m, _mm_loadu_ps(d + col));
     for (; col <= c_hi; ++col) m = _mm_max_ss(m, _mm_load_ss(d + col));
+    if (_mm_movemask_ps(_mm_cmplt_ps(m, zz)) != 0xF) return false;  // a row decides early
   }
-  return _mm_movemask_ps(_mm_cmplt_ps(m, _mm_set1_ps(z))) == 0xF;
+  return true;
 #else
   for (int row = r_lo; row <= r_hi; ++row)
     for (int col = c_lo; col <= c_hi; ++col)
@@ -349,14 +480,13 @@ class CpuProjector final : public Projector {
       out.reset(V, w, h, cloud.has_labels());
       return;
     }
-    // Footprints are stored as 16-bit pixel coordinates (Splat).
     if (w > kMaxImageSide || h > kMaxImageSide)
       throw InvalidInput("camera 0: image size " + std::to_string(w) + "x" + std::to_string(h) +
                          ", the cpu backend takes at most " + std::to_string(kMaxImageSide) +
                          " pixels a side");
     out.resize_uncleared(V, w, h, cloud.has_labels());  // each task fills its own rows
 
-    const SoaCloud soa(cloud, options.radius_scale);
+    const ClusteredCloud clustered(cloud, options.radius_scale);
     tbb::enumerable_thread_specific<ViewScratch> scratch;
     // Split views into bands only when views alone cannot keep the threads busy.
     const int threads = thread_count();
@@ -366,15 +496,16 @@ class CpuProjector final : public Projector {
       for (int task = r.begin(); task != r.end(); ++task) {
         const int v = task / bands, b = task % bands;
         const int row0 = h * b / bands, row1 = h * (b + 1) / bands;
-        vs.prepare(soa, cameras[v], options);
-        splat_view(soa, vs, cameras[v].K, out, v, row0, row1);
+        splat_view(clustered, vs, cameras[v], options, out, v, row0, row1);
       }
     });
   }
 
  private:
-  static void splat_view(const SoaCloud& s, ViewScratch& f, const Intrinsics& K, ImageBatch& out,
-                         int v, int row0, int row1) {
+  static void splat_view(const ClusteredCloud& s, ViewScratch& f, const Camera& cam,
+                         const ProjectOptions& options, ImageBatch& out, int v, int row0,
+                         int row1) {
+    const Intrinsics& K = cam.K;
     const int w = out.width;
     const std::size_t base = v * out.pixels_per_view();
     std::uint8_t* mask = out.mask.data() + base;
@@ -386,46 +517,56 @@ class CpuProjector final : public Projector {
     std::fill(depth + band_begin, depth + band_end, std::numeric_limits<float>::infinity());
     std::fill(index + band_begin, index + band_end, ImageBatch::kEmptyIndex);
 
-    f.order_front_to_back();
+    f.prepare(s, cam, options, row0, row1);
     // The drawn pixels' bounding box: the final pass need not look outside it.
     int box_c0 = w, box_c1 = -1, box_r0 = row1, box_r1 = row0 - 1;
 
-    for (const Splat& sp : f.splats) {
-      const int c_lo = sp.c_lo, c_hi = sp.c_hi;
-      const int r_lo = std::max(row0, int(sp.r_lo)), r_hi = std::min(row1 - 1, int(sp.r_hi));
-      if (r_lo > r_hi) continue;
-      // Hidden behind what is drawn already (no disc point can be as near): skip the pixels.
-      if (footprint_nearer_than(sp.z_near * (1.f / kDepthNear), c_lo, c_hi, r_lo, r_hi, depth, w))
+    for (const std::uint32_t k : f.order) {
+      // Hidden behind what is drawn already (no point of any of its discs can be as near):
+      // skip the cluster before transforming its surfels.
+      const int k_rlo = std::max(row0, f.k_rlo[k]), k_rhi = std::min(row1 - 1, f.k_rhi[k]);
+      if (footprint_nearer_than(f.k_znear[k] * (1.f / kDepthNear), f.k_clo[k], f.k_chi[k], k_rlo,
+                                k_rhi, depth, w))
         continue;
-      box_c0 = std::min(box_c0, c_lo), box_c1 = std::max(box_c1, c_hi);
-      box_r0 = std::min(box_r0, r_lo), box_r1 = std::max(box_r1, r_hi);
+      const std::size_t begin = s.cluster_begin(k), end = s.cluster_end(k);
+      f.transform_cluster(s, begin, end, cam, options);
+      for (std::size_t i = 0; i < end - begin; ++i) {
+        const int c_lo = f.c_lo[i], c_hi = f.c_hi[i];
+        const int r_lo = std::max(row0, f.r_lo[i]), r_hi = std::min(row1 - 1, f.r_hi[i]);
+        if ((c_lo > c_hi) | (r_lo > r_hi)) continue;
+        // The same test for the surfel alone.
+        if (footprint_nearer_than(f.z_min[i] * (1.f / kDepthNear), c_lo, c_hi, r_lo, r_hi, depth,
+                                  w))
+          continue;
+        box_c0 = std::min(box_c0, c_lo), box_c1 = std::max(box_c1, c_hi);
+        box_r0 = std::min(box_r0, r_lo), box_r1 = std::max(box_r1, r_hi);
 
-      const std::uint32_t j = sp.j;
-      const float px = f.x[j], py = f.y[j], pz = f.z[j];
-      const float nx = f.nx[j], ny = f.ny[j], nz = f.nz[j];
-      const float r = s.r[j];
-      RowSplat rs;
-      rs.nx = nx, rs.px = px, rs.py = py, rs.pz = pz;
-      rs.pn = px * nx + py * ny + pz * nz;
-      rs.n2 = nx * nx + ny * ny + nz * nz;
-      rs.r2 = r * r;
-      rs.min_cos2 = kMinRayCos * kMinRayCos;
-      rs.id = std::int32_t(j);
-      for (int row = r_lo; row <= r_hi; ++row) {
-        rs.ly = (row + 0.5f - K.cy) * inv_fy;
-        rs.ln_row = rs.ly * ny + nz;
-        rs.ly2_1 = rs.ly * rs.ly + 1.f;
-        const std::size_t row_base = std::size_t(row) * w;
-        float* drow = depth + row_base;
-        std::int32_t* irow = index + row_base;
+        const float px = f.x[i], py = f.y[i], pz = f.z[i];
+        const float nx = f.nx[i], ny = f.ny[i], nz = f.nz[i];
+        const float r = s.r[begin + i];
+        RowSplat rs;
+        rs.nx = nx, rs.px = px, rs.py = py, rs.pz = pz;
+        rs.pn = px * nx + py * ny + pz * nz;
+        rs.n2 = nx * nx + ny * ny + nz * nz;
+        rs.r2 = r * r;
+        rs.min_cos2 = kMinRayCos * kMinRayCos;
+        rs.id = s.id[begin + i];
+        for (int row = r_lo; row <= r_hi; ++row) {
+          rs.ly = (row + 0.5f - K.cy) * inv_fy;
+          rs.ln_row = rs.ly * ny + nz;
+          rs.ly2_1 = rs.ly * rs.ly + 1.f;
+          const std::size_t row_base = std::size_t(row) * w;
+          float* drow = depth + row_base;
+          std::int32_t* irow = index + row_base;
 #if defined(__SSE2__)
-        for (int col = c_lo; col <= c_hi; col += 4)
-          splat_pixels4(rs, f.lx.data() + col, drow + col, irow + col, std::min(4, c_hi - col + 1),
-                        col + 4 <= w);
+          for (int col = c_lo; col <= c_hi; col += 4)
+            splat_pixels4(rs, f.lx.data() + col, drow + col, irow + col,
+                          std::min(4, c_hi - col + 1), col + 4 <= w);
 #else
-        for (int col = c_lo; col <= c_hi; ++col)
-          if (splat_pixel(rs, f.lx[col], drow[col], irow[col])) irow[col] = rs.id;
+          for (int col = c_lo; col <= c_hi; ++col)
+            if (splat_pixel(rs, f.lx[col], drow[col], irow[col])) irow[col] = rs.id;
 #endif
+        }
       }
     }
 

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <limits>
 #include <sstream>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -93,6 +94,29 @@ TEST(CpuProjector, MatchesBruteForceDefinitionOnRandomClouds) {
       // Only float rounding exactly on a footprint edge may differ.
       EXPECT_GT(fg, 1000u);
       EXPECT_LE(differ, 2u) << "seed " << seed << " cull " << cull;
+    }
+  }
+}
+
+// Many clusters: a closed surface, most of whose back side is skipped a cluster at a time, and
+// a dense cloud of random discs, where clusters are partly hidden through gaps. The images
+// still follow the definition (cluster bounds cut to a fifth of their size fail this).
+TEST(CpuProjector, MatchesBruteForceDefinitionWhereClustersAreSkipped) {
+  const auto cpu = make_projector("cpu");
+  SurfelCloud sphere = test::sphere_cloud(3000, 0.5f, 0.03f);
+  sphere.labels.resize(sphere.size());
+  for (std::size_t j = 0; j < sphere.size(); ++j) sphere.labels[j] = int(j % 4);
+  const SurfelCloud dense = test::random_cloud(2500, 5, 0.02f, 0.08f, 3);
+  for (const SurfelCloud* cloud : {&std::as_const(sphere), &dense}) {
+    auto cams = grid_for(*cloud, 64);
+    cams.resize(6);
+    for (bool cull : {false, true}) {
+      ProjectOptions opt;
+      opt.back_face_culling = cull;
+      const auto [differ, fg] = compare_with_brute_force(cpu->project(*cloud, cams, opt),
+                                                         brute_force_project(*cloud, cams, opt));
+      EXPECT_GT(fg, 6u * 800u);
+      EXPECT_LE(differ, 6u) << "cull " << cull << ", " << cloud->size() << " surfels";
     }
   }
 }
@@ -214,18 +238,18 @@ TEST(CpuProjector, RejectsInvalidCloudsAndMixedImageSizes) {
   EXPECT_THROW(make_projector("vulkan"), InvalidInput);
 }
 
-// Footprints are 16-bit pixel coordinates: a wider image is refused with a message, not drawn
-// wrongly.
+// Footprint bounds pass through clamped floats: a wider image is refused with a message, not
+// drawn wrongly.
 TEST(CpuProjector, RefusesImagesWiderThanItsFootprintsReach) {
   const auto cpu = make_projector("cpu");
   auto cams = grid_for(test::sphere_cloud(10, 1.f, 0.1f), 32);
   cams.resize(1);
-  cams[0].K.width = 40000, cams[0].K.height = 2;
+  cams[0].K.width = 70000, cams[0].K.height = 2;
   try {
     cpu->project(test::sphere_cloud(10, 1.f, 0.1f), cams);
-    FAIL() << "accepted a 40000 px wide image";
+    FAIL() << "accepted a 70000 px wide image";
   } catch (const InvalidInput& e) {
-    EXPECT_NE(std::string(e.what()).find("40000x2, the cpu backend takes at most 32767 pixels"),
+    EXPECT_NE(std::string(e.what()).find("70000x2, the cpu backend takes at most 65536 pixels"),
               std::string::npos)
         << e.what();
   }
