@@ -23,11 +23,9 @@
 // included), so it changes no image.
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
-
-#if defined(__SSE2__)
-#include <emmintrin.h>
-#endif
+#include <string>
 
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
@@ -36,17 +34,11 @@
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/engine/threads.hpp"
 #include "projector_backends.hpp"
+#include "splat_lanes.hpp"
 
 namespace partgrasp::detail {
 namespace {
 
-// kDepthTieTolerance (projector_backends.hpp) as the two factors the pixel test uses.
-constexpr float kDepthKeep = 1.f - kDepthTieTolerance;
-constexpr float kDepthNear = 1.f + kDepthTieTolerance;
-
-// The reference's grazing-ray rejection: a pixel whose ray meets the disc at
-// |cos| < 0.05 is not covered (spec §1.5 step 3).
-constexpr float kMinRayCos = 0.05f;
 // The footprint's clip to the disc's image keeps slack for float rounding: the bound is exact in
 // real arithmetic, and its rounding error is a few ulps of the pixel coordinate u (1e-4 px at
 // u = 256). 0.02 px plus 4e-6 |u| is ample and still trims a row or column off many footprints.
@@ -228,10 +220,12 @@ inline int floor_to_int(float x) {
     uh = bounded ? std::min(uh, bu1 + bound_slack(bu1)) : uh;
     vl = bounded ? std::max(vl, bv0 - bound_slack(bv0)) : vl;
     vh = bounded ? std::min(vh, bv1 + bound_slack(bv1)) : vh;
-    // The first and last pixel whose centre (k + 0.5) lies in [lo, hi], clamped to the image.
-    const int c_lo = std::max(0, ceil_to_int(ul - 0.5f));
-    const int c_hi = std::min(last_col, floor_to_int(uh - 0.5f));
-    o_clo[j] = kept ? c_lo : 1, o_chi[j] = kept ? c_hi : 0;  // c_lo > c_hi: nothing to draw
+    // The first and last pixel whose centre (k + 0.5) lies in [lo, hi], clamped to the image;
+    // a culled surfel gets c_lo = 1e6 > c_hi. (The selects are on floats: GCC 12 does not
+    // vectorise int selects on float comparisons for AVX2.)
+    ul = kept ? ul : 1e6f;
+    o_clo[j] = std::max(0, ceil_to_int(ul - 0.5f));
+    o_chi[j] = std::min(last_col, floor_to_int(uh - 0.5f));
     o_rlo[j] = std::max(0, ceil_to_int(vl - 0.5f));
     o_rhi[j] = std::min(last_row, floor_to_int(vh - 0.5f));
     o_zmin[j] = z0;  // no point of the disc is nearer
@@ -269,15 +263,15 @@ inline int floor_to_int(float x) {
     const float ay1 = std::max((py + b) * inv_z0, (py + b) * inv_z1);
     const float bu0 = fx * ax0 + cx, bu1 = fx * ax1 + cx, bv0 = fy * ay0 + cy, bv1 = fy * ay1 + cy;
     // Twice the surfels' slack, and a pixel's hundredth: the surfels' bounds are rounded too.
-    const float ul = bu0 - 2.f * bound_slack(bu0) - 0.01f,
-                uh = bu1 + 2.f * bound_slack(bu1) + 0.01f;
-    const float vl = bv0 - 2.f * bound_slack(bv0) - 0.01f,
-                vh = bv1 + 2.f * bound_slack(bv1) + 0.01f;
-    const int c_lo = bounded ? std::max(0, ceil_to_int(ul - 0.5f)) : 0;
-    const int c_hi = bounded ? std::min(last_col, floor_to_int(uh - 0.5f)) : last_col;
-    o_clo[k] = kept ? c_lo : 1, o_chi[k] = kept ? c_hi : 0;
-    o_rlo[k] = bounded ? std::max(0, ceil_to_int(vl - 0.5f)) : 0;
-    o_rhi[k] = bounded ? std::min(last_row, floor_to_int(vh - 0.5f)) : last_row;
+    float ul = bu0 - 2.f * bound_slack(bu0) - 0.01f, uh = bu1 + 2.f * bound_slack(bu1) + 0.01f;
+    float vl = bv0 - 2.f * bound_slack(bv0) - 0.01f, vh = bv1 + 2.f * bound_slack(bv1) + 0.01f;
+    ul = bounded ? ul : -1e6f, uh = bounded ? uh : 1e6f;  // unbounded: the whole image
+    vl = bounded ? vl : -1e6f, vh = bounded ? vh : 1e6f;
+    ul = kept ? ul : 1e6f;  // culled: c_lo > c_hi (float selects, as in compute_footprints)
+    o_clo[k] = std::max(0, ceil_to_int(ul - 0.5f));
+    o_chi[k] = std::min(last_col, floor_to_int(uh - 0.5f));
+    o_rlo[k] = std::max(0, ceil_to_int(vl - 0.5f));
+    o_rhi[k] = std::min(last_row, floor_to_int(vh - 0.5f));
     o_znear[k] = z0;
   }
 }
@@ -296,7 +290,7 @@ struct ViewScratch {
   alignas(64) float nx[kClusterSize], ny[kClusterSize], nz[kClusterSize], z_min[kClusterSize];
   alignas(64) std::int32_t c_lo[kClusterSize], c_hi[kClusterSize];
   alignas(64) std::int32_t r_lo[kClusterSize], r_hi[kClusterSize];
-  std::vector<float> lx;  // camera-frame ray x per column, 3 spare entries for the 4-wide path
+  std::vector<float> lx;  // camera-frame ray x per column, 7 spare entries for 8-wide kernels
 
   // The clusters whose bounds meet rows [row0, row1), nearest first by z_near in 1024 depth
   // buckets (a counting sort: O(clusters)). The order makes the skipping of hidden clusters and
@@ -333,8 +327,8 @@ struct ViewScratch {
                            k_chi.data(), k_rlo.data(), k_rhi.data(), k_znear.data(), n,
                            X_CW.linear(), X_CW.translation(), cam.K, opt.near_clip, opt.far_clip);
     order_clusters(row0, row1);
-    lx.resize(cam.K.width + 3);
-    for (int col = 0; col < cam.K.width + 3; ++col) lx[col] = (col + 0.5f - cam.K.cx) / cam.K.fx;
+    lx.resize(cam.K.width + 7);
+    for (int col = 0; col < cam.K.width + 7; ++col) lx[col] = (col + 0.5f - cam.K.cx) / cam.K.fx;
   }
 
   // Surfels [begin, end) of the cloud into the camera frame, with their footprints.
@@ -356,109 +350,138 @@ struct ViewScratch {
 };
 
 // True when every pixel of the footprint already holds a depth below `z`: a surfel none of
-// whose points is nearer than z cannot win any of them. Four pixels of a row at a time (lanes
-// past the footprint but within the row only make the test stricter).
+// whose points is nearer than z cannot win any of them (ties included, as z carries the
+// tolerance). A row decides early.
+template <class Lanes>
 inline bool footprint_nearer_than(float z, int c_lo, int c_hi, int r_lo, int r_hi,
                                   const float* depth, int w) {
-#if defined(__SSE2__)
-  const __m128 zz = _mm_set1_ps(z);
-  for (int row = r_lo; row <= r_hi; ++row) {
-    const float* d = depth + std::size_t(row) * w;
-    __m128 m = _mm_setzero_ps();
-    int col = c_lo;
-    for (; col <= c_hi && col + 4 <= w; col += 4) m = _mm_max_ps(m, _mm_loadu_ps(d + col));
-    for (; col <= c_hi; ++col) m = _mm_max_ss(m, _mm_load_ss(d + col));
-    if (_mm_movemask_ps(_mm_cmplt_ps(m, zz)) != 0xF) return false;  // a row decides early
-  }
-  return true;
-#else
   for (int row = r_lo; row <= r_hi; ++row)
-    for (int col = c_lo; col <= c_hi; ++col)
-      if (!(depth[std::size_t(row) * w + col] < z)) return false;
+    if (!Lanes::row_nearer_than(z, depth + std::size_t(row) * w, c_lo, c_hi, w)) return false;
   return true;
-#endif
 }
 
-// The per-surfel, per-row constants of the pixel test (spec §1.5 steps 3-4).
-struct RowSplat {
-  float ly, ln_row, ly2_1, nx, pn, px, py, pz, n2, r2, min_cos2;
-  std::int32_t id;
+// The images of view v, rows [row0, row1), with the pixel kernel Lanes (splat_lanes.hpp).
+struct ViewTask {
+  const ClusteredCloud& cloud;
+  const Camera& cam;
+  const ProjectOptions& options;
+  ImageBatch& out;
+  int v, row0, row1;
 };
 
-// One pixel: ray l = (lx, ly, 1) meets the disc plane at q = t l, t = (p.n) / (l.n); the pixel
-// is covered if the ray is not grazing (|cos| >= 0.05), t > 0 and |q - p| <= r. The surfel
-// then becomes the visible one if it is nearer by more than kDepthTieTolerance, or within that
-// tolerance of the visible one and of lower index: so the outcome does not depend on the order
-// in which surfels are drawn.
-inline bool splat_pixel(const RowSplat& s, float lx, float& depth, std::int32_t visible) {
-  const float ln = lx * s.nx + s.ln_row;
-  const float t = s.pn / ln;
-  const float dx = t * lx - s.px, dy = t * s.ly - s.py, dz = t - s.pz;
-  const bool covered = (ln * ln >= s.min_cos2 * ((lx * lx + s.ly2_1) * s.n2)) & (t > 0.f) &
-                       (dx * dx + dy * dy + dz * dz <= s.r2);
-  const bool wins = (t < depth * kDepthKeep) | ((t <= depth * kDepthNear) & (s.id < visible));
-  if (covered & wins) depth = t;
-  return covered & wins;
+template <class Lanes>
+inline void splat_view(const ViewTask& task, ViewScratch& f) {
+  const ClusteredCloud& s = task.cloud;
+  const Intrinsics& K = task.cam.K;
+  const int row0 = task.row0, row1 = task.row1;
+  ImageBatch& out = task.out;
+  const int w = out.width;
+  const std::size_t base = task.v * out.pixels_per_view();
+  std::uint8_t* mask = out.mask.data() + base;
+  std::int32_t* index = out.index.data() + base;
+  float* depth = out.depth.data() + base;
+  std::int16_t* label = out.label.empty() ? nullptr : out.label.data() + base;
+  const float inv_fy = 1.f / K.fy;
+  const std::size_t band_begin = std::size_t(row0) * w, band_end = std::size_t(row1) * w;
+  std::fill(depth + band_begin, depth + band_end, std::numeric_limits<float>::infinity());
+  std::fill(index + band_begin, index + band_end, ImageBatch::kEmptyIndex);
+
+  f.prepare(s, task.cam, task.options, row0, row1);
+  // The drawn pixels' bounding box: the final pass need not look outside it.
+  int box_c0 = w, box_c1 = -1, box_r0 = row1, box_r1 = row0 - 1;
+
+  for (const std::uint32_t k : f.order) {
+    // Hidden behind what is drawn already (no point of any of its discs can be as near): skip
+    // the cluster before transforming its surfels.
+    const int k_rlo = std::max(row0, f.k_rlo[k]), k_rhi = std::min(row1 - 1, f.k_rhi[k]);
+    if (footprint_nearer_than<Lanes>(f.k_znear[k] * (1.f / kDepthNear), f.k_clo[k], f.k_chi[k],
+                                     k_rlo, k_rhi, depth, w))
+      continue;
+    const std::size_t begin = s.cluster_begin(k), end = s.cluster_end(k);
+    f.transform_cluster(s, begin, end, task.cam, task.options);
+    for (std::size_t i = 0; i < end - begin; ++i) {
+      const int c_lo = f.c_lo[i], c_hi = f.c_hi[i];
+      const int r_lo = std::max(row0, f.r_lo[i]), r_hi = std::min(row1 - 1, f.r_hi[i]);
+      if ((c_lo > c_hi) | (r_lo > r_hi)) continue;
+      // The same test for the surfel alone.
+      if (footprint_nearer_than<Lanes>(f.z_min[i] * (1.f / kDepthNear), c_lo, c_hi, r_lo, r_hi,
+                                       depth, w))
+        continue;
+      box_c0 = std::min(box_c0, c_lo), box_c1 = std::max(box_c1, c_hi);
+      box_r0 = std::min(box_r0, r_lo), box_r1 = std::max(box_r1, r_hi);
+
+      const float px = f.x[i], py = f.y[i], pz = f.z[i];
+      const float nx = f.nx[i], ny = f.ny[i], nz = f.nz[i];
+      const float r = s.r[begin + i];
+      RowSplat rs;
+      rs.nx = nx, rs.px = px, rs.py = py, rs.pz = pz;
+      rs.pn = px * nx + py * ny + pz * nz;
+      rs.n2 = nx * nx + ny * ny + nz * nz;
+      rs.r2 = r * r;
+      rs.min_cos2 = kMinRayCos * kMinRayCos;
+      rs.id = s.id[begin + i];
+      for (int row = r_lo; row <= r_hi; ++row) {
+        rs.ly = (row + 0.5f - K.cy) * inv_fy;
+        rs.ln_row = rs.ly * ny + nz;
+        rs.ly2_1 = rs.ly * rs.ly + 1.f;
+        const std::size_t row_base = std::size_t(row) * w;
+        float* drow = depth + row_base;
+        std::int32_t* irow = index + row_base;
+        for (int col = c_lo; col <= c_hi; col += Lanes::kWidth)
+          Lanes::splat(rs, f.lx.data() + col, drow + col, irow + col,
+                       std::min(Lanes::kWidth, c_hi - col + 1), col + Lanes::kWidth <= w);
+      }
+    }
+  }
+
+  // The mask and the label image follow from the index image: writing them once here keeps
+  // the pixel test free of per-hit stores.
+  std::fill(mask + band_begin, mask + band_end, std::uint8_t(0));
+  if (label) std::fill(label + band_begin, label + band_end, ImageBatch::kNoLabel);
+  for (int row = box_r0; row <= box_r1; ++row) {
+    const std::size_t row_base = std::size_t(row) * w;
+    for (int col = box_c0; col <= box_c1; ++col) mask[row_base + col] = index[row_base + col] >= 0;
+    if (label)
+      for (int col = box_c0; col <= box_c1; ++col)
+        label[row_base + col] = s.label_by_id[std::size_t(index[row_base + col] + 1)];
+  }
 }
 
-#if defined(__SSE2__)
-// Four neighbouring pixels at once, lanes past `valid` left as they are: the same float
-// operations as splat_pixel in the same order, so both paths give identical images. A hit
-// lane takes the surfel's depth and index; the stores are blends, so there is no branch on
-// the outcome. Lanes past `valid` are read and written back unchanged when they lie within the
-// row (`in_row`); at the image's right edge the lanes are stored one by one.
-inline void splat_pixels4(const RowSplat& s, const float* lx_p, float* depth, std::int32_t* visible,
-                          int valid, bool in_row) {
-  const __m128 lx = _mm_loadu_ps(lx_p);
-  const __m128 ln = _mm_add_ps(_mm_mul_ps(lx, _mm_set1_ps(s.nx)), _mm_set1_ps(s.ln_row));
-  const __m128 t = _mm_div_ps(_mm_set1_ps(s.pn), ln);
-  const __m128 dx = _mm_sub_ps(_mm_mul_ps(t, lx), _mm_set1_ps(s.px));
-  const __m128 dy = _mm_sub_ps(_mm_mul_ps(t, _mm_set1_ps(s.ly)), _mm_set1_ps(s.py));
-  const __m128 dz = _mm_sub_ps(t, _mm_set1_ps(s.pz));
-  const __m128 d2 =
-      _mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)), _mm_mul_ps(dz, dz));
-  const __m128 graze_rhs = _mm_mul_ps(
-      _mm_set1_ps(s.min_cos2),
-      _mm_mul_ps(_mm_add_ps(_mm_mul_ps(lx, lx), _mm_set1_ps(s.ly2_1)), _mm_set1_ps(s.n2)));
-  __m128 old;
-  __m128i vis;
-  if (in_row) {
-    old = _mm_loadu_ps(depth);
-    vis = _mm_loadu_si128(reinterpret_cast<const __m128i*>(visible));
-  } else {
-    alignas(16) float old_a[4] = {depth[0], 0.f, 0.f, 0.f};
-    alignas(16) std::int32_t vis_a[4] = {visible[0], 0, 0, 0};
-    if (valid > 1) old_a[1] = depth[1], vis_a[1] = visible[1];
-    if (valid > 2) old_a[2] = depth[2], vis_a[2] = visible[2];
-    old = _mm_load_ps(old_a);
-    vis = _mm_load_si128(reinterpret_cast<const __m128i*>(vis_a));
-  }
-  const __m128i id = _mm_set1_epi32(s.id);
-  __m128 hit = _mm_cmpge_ps(_mm_mul_ps(ln, ln), graze_rhs);
-  hit = _mm_and_ps(hit, _mm_cmpgt_ps(t, _mm_setzero_ps()));
-  hit = _mm_and_ps(hit, _mm_cmple_ps(d2, _mm_set1_ps(s.r2)));
-  const __m128 nearer = _mm_cmplt_ps(t, _mm_mul_ps(old, _mm_set1_ps(kDepthKeep)));
-  const __m128 tie = _mm_and_ps(_mm_cmple_ps(t, _mm_mul_ps(old, _mm_set1_ps(kDepthNear))),
-                                _mm_castsi128_ps(_mm_cmplt_epi32(id, vis)));
-  hit = _mm_and_ps(hit, _mm_or_ps(nearer, tie));
-  // Only the first `valid` lanes may change.
-  const __m128i lane = _mm_set_epi32(3, 2, 1, 0);
-  hit = _mm_and_ps(hit, _mm_castsi128_ps(_mm_cmplt_epi32(lane, _mm_set1_epi32(valid))));
-  const __m128 new_depth = _mm_or_ps(_mm_and_ps(hit, t), _mm_andnot_ps(hit, old));
-  const __m128i hit_i = _mm_castps_si128(hit);
-  const __m128i new_vis = _mm_or_si128(_mm_and_si128(hit_i, id), _mm_andnot_si128(hit_i, vis));
-  if (in_row) {
-    _mm_storeu_ps(depth, new_depth);
-    _mm_storeu_si128(reinterpret_cast<__m128i*>(visible), new_vis);
-  } else {
-    alignas(16) float d_a[4];
-    alignas(16) std::int32_t v_a[4];
-    _mm_store_ps(d_a, new_depth);
-    _mm_store_si128(reinterpret_cast<__m128i*>(v_a), new_vis);
-    for (int k = 0; k < valid; ++k) depth[k] = d_a[k], visible[k] = v_a[k];
-  }
+// One entry point per kernel. `flatten` inlines the whole view loop into each, so the AVX2 one
+// is compiled for AVX2 throughout and the others for the build's baseline.
+#if defined(PARTGRASP_X86_LANES)
+[[gnu::flatten]] void splat_view_sse2(const ViewTask& task, ViewScratch& f) {
+  splat_view<Sse2Lanes>(task, f);
+}
+[[gnu::target("avx2"), gnu::flatten]] void splat_view_avx2(const ViewTask& task, ViewScratch& f) {
+  splat_view<Avx2Lanes>(task, f);
+}
+#else
+[[gnu::flatten]] void splat_view_scalar(const ViewTask& task, ViewScratch& f) {
+  splat_view<ScalarLanes>(task, f);
 }
 #endif
+
+using SplatViewFn = void (*)(const ViewTask&, ViewScratch&);
+
+// The kernel for this CPU: AVX2 where it has it, else SSE2; PARTGRASP_CPU_ISA=sse2 or avx2 pins
+// one (to compare them, or to rule one out). Elsewhere than x86 the scalar kernel, and the
+// variable is ignored.
+SplatViewFn choose_splat_view() {
+#if defined(PARTGRASP_X86_LANES)
+  const char* want = std::getenv("PARTGRASP_CPU_ISA");
+  const std::string_view isa = want ? want : "";
+  if (isa.empty()) return cpu_has_avx2() ? splat_view_avx2 : splat_view_sse2;
+  if (isa == "sse2") return splat_view_sse2;
+  if (isa == "avx2") {
+    if (!cpu_has_avx2()) throw Unavailable("PARTGRASP_CPU_ISA=avx2: this CPU has no AVX2");
+    return splat_view_avx2;
+  }
+  throw InvalidInput("PARTGRASP_CPU_ISA=" + std::string(isa) + ": expected sse2 or avx2");
+#else
+  return splat_view_scalar;
+#endif
+}
 
 class CpuProjector final : public Projector {
  public:
@@ -484,6 +507,7 @@ class CpuProjector final : public Projector {
       throw InvalidInput("camera 0: image size " + std::to_string(w) + "x" + std::to_string(h) +
                          ", the cpu backend takes at most " + std::to_string(kMaxImageSide) +
                          " pixels a side");
+    const SplatViewFn splat = choose_splat_view();
     out.resize_uncleared(V, w, h, cloud.has_labels());  // each task fills its own rows
 
     const ClusteredCloud clustered(cloud, options.radius_scale);
@@ -495,93 +519,9 @@ class CpuProjector final : public Projector {
       ViewScratch& vs = scratch.local();  // reused across views
       for (int task = r.begin(); task != r.end(); ++task) {
         const int v = task / bands, b = task % bands;
-        const int row0 = h * b / bands, row1 = h * (b + 1) / bands;
-        splat_view(clustered, vs, cameras[v], options, out, v, row0, row1);
+        splat({clustered, cameras[v], options, out, v, h * b / bands, h * (b + 1) / bands}, vs);
       }
     });
-  }
-
- private:
-  static void splat_view(const ClusteredCloud& s, ViewScratch& f, const Camera& cam,
-                         const ProjectOptions& options, ImageBatch& out, int v, int row0,
-                         int row1) {
-    const Intrinsics& K = cam.K;
-    const int w = out.width;
-    const std::size_t base = v * out.pixels_per_view();
-    std::uint8_t* mask = out.mask.data() + base;
-    std::int32_t* index = out.index.data() + base;
-    float* depth = out.depth.data() + base;
-    std::int16_t* label = out.label.empty() ? nullptr : out.label.data() + base;
-    const float inv_fy = 1.f / K.fy;
-    const std::size_t band_begin = std::size_t(row0) * w, band_end = std::size_t(row1) * w;
-    std::fill(depth + band_begin, depth + band_end, std::numeric_limits<float>::infinity());
-    std::fill(index + band_begin, index + band_end, ImageBatch::kEmptyIndex);
-
-    f.prepare(s, cam, options, row0, row1);
-    // The drawn pixels' bounding box: the final pass need not look outside it.
-    int box_c0 = w, box_c1 = -1, box_r0 = row1, box_r1 = row0 - 1;
-
-    for (const std::uint32_t k : f.order) {
-      // Hidden behind what is drawn already (no point of any of its discs can be as near):
-      // skip the cluster before transforming its surfels.
-      const int k_rlo = std::max(row0, f.k_rlo[k]), k_rhi = std::min(row1 - 1, f.k_rhi[k]);
-      if (footprint_nearer_than(f.k_znear[k] * (1.f / kDepthNear), f.k_clo[k], f.k_chi[k], k_rlo,
-                                k_rhi, depth, w))
-        continue;
-      const std::size_t begin = s.cluster_begin(k), end = s.cluster_end(k);
-      f.transform_cluster(s, begin, end, cam, options);
-      for (std::size_t i = 0; i < end - begin; ++i) {
-        const int c_lo = f.c_lo[i], c_hi = f.c_hi[i];
-        const int r_lo = std::max(row0, f.r_lo[i]), r_hi = std::min(row1 - 1, f.r_hi[i]);
-        if ((c_lo > c_hi) | (r_lo > r_hi)) continue;
-        // The same test for the surfel alone.
-        if (footprint_nearer_than(f.z_min[i] * (1.f / kDepthNear), c_lo, c_hi, r_lo, r_hi, depth,
-                                  w))
-          continue;
-        box_c0 = std::min(box_c0, c_lo), box_c1 = std::max(box_c1, c_hi);
-        box_r0 = std::min(box_r0, r_lo), box_r1 = std::max(box_r1, r_hi);
-
-        const float px = f.x[i], py = f.y[i], pz = f.z[i];
-        const float nx = f.nx[i], ny = f.ny[i], nz = f.nz[i];
-        const float r = s.r[begin + i];
-        RowSplat rs;
-        rs.nx = nx, rs.px = px, rs.py = py, rs.pz = pz;
-        rs.pn = px * nx + py * ny + pz * nz;
-        rs.n2 = nx * nx + ny * ny + nz * nz;
-        rs.r2 = r * r;
-        rs.min_cos2 = kMinRayCos * kMinRayCos;
-        rs.id = s.id[begin + i];
-        for (int row = r_lo; row <= r_hi; ++row) {
-          rs.ly = (row + 0.5f - K.cy) * inv_fy;
-          rs.ln_row = rs.ly * ny + nz;
-          rs.ly2_1 = rs.ly * rs.ly + 1.f;
-          const std::size_t row_base = std::size_t(row) * w;
-          float* drow = depth + row_base;
-          std::int32_t* irow = index + row_base;
-#if defined(__SSE2__)
-          for (int col = c_lo; col <= c_hi; col += 4)
-            splat_pixels4(rs, f.lx.data() + col, drow + col, irow + col,
-                          std::min(4, c_hi - col + 1), col + 4 <= w);
-#else
-          for (int col = c_lo; col <= c_hi; ++col)
-            if (splat_pixel(rs, f.lx[col], drow[col], irow[col])) irow[col] = rs.id;
-#endif
-        }
-      }
-    }
-
-    // The mask and the label image follow from the index image: writing them once here keeps
-    // the pixel test free of per-hit stores.
-    std::fill(mask + band_begin, mask + band_end, std::uint8_t(0));
-    if (label) std::fill(label + band_begin, label + band_end, ImageBatch::kNoLabel);
-    for (int row = box_r0; row <= box_r1; ++row) {
-      const std::size_t row_base = std::size_t(row) * w;
-      for (int col = box_c0; col <= box_c1; ++col)
-        mask[row_base + col] = index[row_base + col] >= 0;
-      if (label)
-        for (int col = box_c0; col <= box_c1; ++col)
-          label[row_base + col] = s.label_by_id[std::size_t(index[row_base + col] + 1)];
-    }
   }
 };
 

@@ -201,6 +201,63 @@ TEST(CpuProjector, ResultIsIdenticalOnAnyThreadCount) {
   EXPECT_EQ(one_view.depth, many_view.depth);
 }
 
+// Sets an environment variable for one scope.
+class ScopedEnv {
+ public:
+  ScopedEnv(const char* name, const char* value) : name_(name) { setenv(name, value, 1); }
+  ~ScopedEnv() { unsetenv(name_); }
+
+ private:
+  const char* name_;
+};
+
+// The SSE2 (4 pixels) and AVX2 (8 pixels) kernels do the same float operations per pixel: the
+// images are identical, bit for bit, at image edges and with culling too.
+TEST(CpuProjector, Sse2AndAvx2KernelsGiveIdenticalImages) {
+#if defined(__x86_64__) || defined(__i386__)
+  if (!__builtin_cpu_supports("avx2")) GTEST_SKIP() << "this CPU has no AVX2";
+  const auto cpu = make_projector("cpu");
+  const SurfelCloud sphere = test::sphere_cloud(20000, 0.5f, 0.012f);
+  const SurfelCloud random = test::random_cloud(3000, 9, 0.02f, 0.2f, 3);
+  for (const SurfelCloud* cloud : {&sphere, &random}) {
+    const auto cams = grid_for(*cloud, 203);  // odd width: partial lanes at the right edge
+    for (bool cull : {false, true}) {
+      ProjectOptions opt;
+      opt.back_face_culling = cull;
+      ImageBatch sse2, avx2;
+      {
+        ScopedEnv isa("PARTGRASP_CPU_ISA", "sse2");
+        sse2 = cpu->project(*cloud, cams, opt);
+      }
+      {
+        ScopedEnv isa("PARTGRASP_CPU_ISA", "avx2");
+        avx2 = cpu->project(*cloud, cams, opt);
+      }
+      EXPECT_GT(count_foreground(sse2.mask_view(0)), 5000);
+      EXPECT_EQ(sse2.index, avx2.index) << cloud->size() << " surfels, cull " << cull;
+      EXPECT_EQ(sse2.depth, avx2.depth) << cloud->size() << " surfels, cull " << cull;
+    }
+  }
+#else
+  GTEST_SKIP() << "not an x86 CPU: one (scalar) kernel only";
+#endif
+}
+
+TEST(CpuProjector, UnknownInstructionSetIsRefused) {
+  ScopedEnv isa("PARTGRASP_CPU_ISA", "neon9");
+  try {
+    make_projector("cpu")->project(test::sphere_cloud(10, 1.f, 0.1f),
+                                   grid_for(test::sphere_cloud(10, 1.f, 0.1f), 16));
+#if defined(__x86_64__) || defined(__i386__)
+    FAIL() << "accepted PARTGRASP_CPU_ISA=neon9";
+#endif
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("PARTGRASP_CPU_ISA=neon9: expected sse2 or avx2"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(CpuProjector, ReusedOutputBatchGivesTheSameImagesAsAFreshOne) {
   const auto cpu = make_projector("cpu");
   const SurfelCloud a = test::random_cloud(300, 11, 0.05f, 0.2f, 2);
