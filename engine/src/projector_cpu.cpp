@@ -10,17 +10,19 @@
 // Speed: the cloud is copied once per call into SoA planes in Morton order and cut into
 // clusters of 32 neighbours, each with a bounding sphere. Each view bounds the clusters' spheres
 // in the image and draws them nearest first (a counting sort of their nearest depths); a cluster
-// whose nearest possible depth lies behind every pixel of its bound (the current depths, four at
-// a time, row by row with an early exit) is skipped before its surfels are transformed, which
-// drops much of an object's back side. A drawn cluster's surfels are transformed and their
-// footprints computed in plain loops the compiler vectorises; a footprint is the spec's square
-// clipped to a conservative bound of the disc's perspective image, so pixels the disc cannot
-// cover are rarely visited, and a surfel hidden the same way as a cluster is skipped too. The
-// pixel test runs four pixels at a time (SSE2, the x86-64 baseline) with blended stores of
-// depth and index, no branch on the outcome, and a scalar path that performs the same float
-// operations in the same order; the mask and label images are derived from the index image once
-// per view. Skipping is conservative (a skipped surfel could not have won a pixel, ties
-// included), so it changes no image.
+// whose nearest possible depth lies behind every pixel of its bound (the current depths, row by
+// row with an early exit) is skipped before its surfels are transformed, which drops much of an
+// object's back side. A drawn cluster's surfels are transformed and their footprints computed
+// in plain loops the compiler vectorises (for AVX2 too, picked at load time); a footprint is the
+// spec's square clipped to a conservative bound of the disc's perspective image, so pixels the
+// disc cannot cover are rarely visited, and a surfel hidden the same way as a cluster is skipped
+// too. The pixel test runs 8 pixels at a time with AVX2 where the CPU has it, else 4 with SSE2
+// (splat_lanes.hpp: the same float operations, so the same images), with blended stores of depth
+// and index and no branch on the outcome; the mask and label images are derived from the index
+// image once per view. Skipping is conservative (a skipped surfel could not have won a pixel,
+// ties included), so it changes no image.
+//
+// PARTGRASP_CPU_ISA=sse2 or avx2 pins the pixel kernel (choose_splat_view).
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -148,13 +150,22 @@ struct ClusteredCloud {
   }
 };
 
+// The plain loops over SoA planes below are compiled twice, for AVX2 and for the baseline, and
+// the loader picks the one this CPU runs (target_clones). They are element-wise IEEE operations
+// without FMA, so either gives the same bits.
+#if defined(PARTGRASP_X86_LANES)
+#define PARTGRASP_PLANE_LOOP [[gnu::target_clones("avx2", "default")]]
+#else
+#define PARTGRASP_PLANE_LOOP [[gnu::noinline]]
+#endif
+
 // out = R in + t for three SoA planes (a plain loop the compiler vectorises).
-[[gnu::noinline]] void rotate_planes(float r00, float r01, float r02, float r10, float r11,
-                                     float r12, float r20, float r21, float r22, float t0, float t1,
-                                     float t2, const float* __restrict ix,
-                                     const float* __restrict iy, const float* __restrict iz,
-                                     float* __restrict ox, float* __restrict oy,
-                                     float* __restrict oz, std::size_t n) {
+PARTGRASP_PLANE_LOOP void rotate_planes(float r00, float r01, float r02, float r10, float r11,
+                                        float r12, float r20, float r21, float r22, float t0,
+                                        float t1, float t2, const float* __restrict ix,
+                                        const float* __restrict iy, const float* __restrict iz,
+                                        float* __restrict ox, float* __restrict oy,
+                                        float* __restrict oz, std::size_t n) {
   for (std::size_t j = 0; j < n; ++j) {
     ox[j] = r00 * ix[j] + r01 * iy[j] + r02 * iz[j] + t0;
     oy[j] = r10 * ix[j] + r11 * iy[j] + r12 * iz[j] + t1;
@@ -177,7 +188,7 @@ inline int floor_to_int(float x) {
 
 // Culling (step 1) and the footprint bounds (step 2) of every surfel, in one branch-free loop
 // the compiler vectorises. A culled surfel gets c_lo > c_hi.
-[[gnu::noinline]] void compute_footprints(
+PARTGRASP_PLANE_LOOP void compute_footprints(
     const float* __restrict ix, const float* __restrict iy, const float* __restrict iz,
     const float* __restrict inx, const float* __restrict iny, const float* __restrict inz,
     const float* __restrict ir, std::int32_t* __restrict o_clo, std::int32_t* __restrict o_chi,
@@ -237,7 +248,7 @@ inline int floor_to_int(float x) {
 // the cluster: the sphere's bounding box contains each disc's, and the ratio bounds grow with the
 // box. A sphere reaching the camera's plane (z_near <= 0) gets the whole image. A cluster all
 // of whose centres lie outside the clip range gets c_lo > c_hi.
-[[gnu::noinline]] void compute_cluster_bounds(
+PARTGRASP_PLANE_LOOP void compute_cluster_bounds(
     const float* __restrict wx, const float* __restrict wy, const float* __restrict wz,
     const float* __restrict wb, std::int32_t* __restrict o_clo, std::int32_t* __restrict o_chi,
     std::int32_t* __restrict o_rlo, std::int32_t* __restrict o_rhi, float* __restrict o_znear,
@@ -420,6 +431,11 @@ inline void splat_view(const ViewTask& task, ViewScratch& f) {
       rs.r2 = r * r;
       rs.min_cos2 = kMinRayCos * kMinRayCos;
       rs.id = s.id[begin + i];
+      // A footprint of one or two kernel steps gets a row loop of that many steps written out:
+      // the step count is then no branch to predict.
+      constexpr int kStep = Lanes::kWidth;
+      const int width = c_hi - c_lo + 1;
+      const int steps = width <= kStep ? 1 : width <= 2 * kStep ? 2 : 0;
       for (int row = r_lo; row <= r_hi; ++row) {
         rs.ly = (row + 0.5f - K.cy) * inv_fy;
         rs.ln_row = rs.ly * ny + nz;
@@ -427,9 +443,19 @@ inline void splat_view(const ViewTask& task, ViewScratch& f) {
         const std::size_t row_base = std::size_t(row) * w;
         float* drow = depth + row_base;
         std::int32_t* irow = index + row_base;
-        for (int col = c_lo; col <= c_hi; col += Lanes::kWidth)
-          Lanes::splat(rs, f.lx.data() + col, drow + col, irow + col,
-                       std::min(Lanes::kWidth, c_hi - col + 1), col + Lanes::kWidth <= w);
+        const float* lx = f.lx.data();
+        if (steps == 1) {
+          Lanes::splat(rs, lx + c_lo, drow + c_lo, irow + c_lo, width, c_lo + kStep <= w);
+        } else if (steps == 2) {
+          const int c_mid = c_lo + kStep;
+          Lanes::splat(rs, lx + c_lo, drow + c_lo, irow + c_lo, kStep, true);
+          Lanes::splat(rs, lx + c_mid, drow + c_mid, irow + c_mid, width - kStep,
+                       c_mid + kStep <= w);
+        } else {
+          for (int col = c_lo; col <= c_hi; col += kStep)
+            Lanes::splat(rs, lx + col, drow + col, irow + col, std::min(kStep, c_hi - col + 1),
+                         col + kStep <= w);
+        }
       }
     }
   }
