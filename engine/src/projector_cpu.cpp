@@ -186,6 +186,22 @@ inline int floor_to_int(float x) {
   return i - (float(i) > x);
 }
 
+// The pixel range [u0, u1] x [v0, v1] that x/z and y/z span over the camera-frame box
+// [px - ex, px + ex] x [py - ey, py + ey] x [z0, z1] with z0 > 0 (each extreme is at a corner;
+// meaningless for z0 <= 0, which the callers select away).
+struct PixelRange {
+  float u0, u1, v0, v1;
+};
+inline PixelRange project_box(float px, float py, float ex, float ey, float z0, float z1, float fx,
+                              float fy, float cx, float cy) {
+  const float inv_z0 = 1.f / z0, inv_z1 = 1.f / z1;
+  const float ax0 = std::min((px - ex) * inv_z0, (px - ex) * inv_z1);
+  const float ax1 = std::max((px + ex) * inv_z0, (px + ex) * inv_z1);
+  const float ay0 = std::min((py - ey) * inv_z0, (py - ey) * inv_z1);
+  const float ay1 = std::max((py + ey) * inv_z0, (py + ey) * inv_z1);
+  return {fx * ax0 + cx, fx * ax1 + cx, fy * ay0 + cy, fy * ay1 + cy};
+}
+
 // Culling (step 1) and the footprint bounds (step 2) of every surfel, in one branch-free loop
 // the compiler vectorises. A culled surfel gets c_lo > c_hi.
 PARTGRASP_PLANE_LOOP void compute_footprints(
@@ -220,13 +236,8 @@ PARTGRASP_PLANE_LOOP void compute_footprints(
     const float ey = r * std::sqrt(std::max(0.f, 1.f - qy * qy));
     const float ez = r * std::sqrt(std::max(0.f, 1.f - qz * qz));
     const float z0 = pz - ez, z1 = pz + ez;
-    const float inv_z0 = 1.f / z0, inv_z1 = 1.f / z1;
     const bool bounded = z0 > 0.f;
-    const float ax0 = std::min((px - ex) * inv_z0, (px - ex) * inv_z1);
-    const float ax1 = std::max((px + ex) * inv_z0, (px + ex) * inv_z1);
-    const float ay0 = std::min((py - ey) * inv_z0, (py - ey) * inv_z1);
-    const float ay1 = std::max((py + ey) * inv_z0, (py + ey) * inv_z1);
-    const float bu0 = fx * ax0 + cx, bu1 = fx * ax1 + cx, bv0 = fy * ay0 + cy, bv1 = fy * ay1 + cy;
+    const auto [bu0, bu1, bv0, bv1] = project_box(px, py, ex, ey, z0, z1, fx, fy, cx, cy);
     ul = bounded ? std::max(ul, bu0 - bound_slack(bu0)) : ul;
     uh = bounded ? std::min(uh, bu1 + bound_slack(bu1)) : uh;
     vl = bounded ? std::max(vl, bv0 - bound_slack(bv0)) : vl;
@@ -266,13 +277,8 @@ PARTGRASP_PLANE_LOOP void compute_cluster_bounds(
     const float b = wb[k];
     const bool kept = (pz + b > 0.f) & (pz + b >= near) & (pz - b <= far);
     const float z0 = pz - b, z1 = pz + b;
-    const float inv_z0 = 1.f / z0, inv_z1 = 1.f / z1;
     const bool bounded = z0 > 0.f;
-    const float ax0 = std::min((px - b) * inv_z0, (px - b) * inv_z1);
-    const float ax1 = std::max((px + b) * inv_z0, (px + b) * inv_z1);
-    const float ay0 = std::min((py - b) * inv_z0, (py - b) * inv_z1);
-    const float ay1 = std::max((py + b) * inv_z0, (py + b) * inv_z1);
-    const float bu0 = fx * ax0 + cx, bu1 = fx * ax1 + cx, bv0 = fy * ay0 + cy, bv1 = fy * ay1 + cy;
+    const auto [bu0, bu1, bv0, bv1] = project_box(px, py, b, b, z0, z1, fx, fy, cx, cy);
     // Twice the surfels' slack, and a pixel's hundredth: the surfels' bounds are rounded too.
     float ul = bu0 - 2.f * bound_slack(bu0) - 0.01f, uh = bu1 + 2.f * bound_slack(bu1) + 0.01f;
     float vl = bv0 - 2.f * bound_slack(bv0) - 0.01f, vh = bv1 + 2.f * bound_slack(bv1) + 0.01f;
