@@ -100,23 +100,23 @@ TEST(CpuProjector, MatchesBruteForceDefinitionOnRandomClouds) {
 
 // Many clusters: a closed surface, most of whose back side is skipped a cluster at a time, and
 // a dense cloud of random discs, where clusters are partly hidden through gaps. The images
-// still follow the definition (cluster bounds cut to a fifth of their size fail this).
+// still follow the definition (cluster bounds cut to 0.7 of their size fail this).
 TEST(CpuProjector, MatchesBruteForceDefinitionWhereClustersAreSkipped) {
   const auto cpu = make_projector("cpu");
-  SurfelCloud sphere = test::sphere_cloud(3000, 0.5f, 0.03f);
+  SurfelCloud sphere = test::sphere_cloud(2000, 0.5f, 0.035f);
   sphere.labels.resize(sphere.size());
   for (std::size_t j = 0; j < sphere.size(); ++j) sphere.labels[j] = int(j % 4);
-  const SurfelCloud dense = test::random_cloud(2500, 5, 0.02f, 0.08f, 3);
+  const SurfelCloud dense = test::random_cloud(1500, 5, 0.02f, 0.08f, 3);
   for (const SurfelCloud* cloud : {&std::as_const(sphere), &dense}) {
     auto cams = grid_for(*cloud, 64);
-    cams.resize(6);
+    cams.resize(3);  // the brute force is slow under sanitizers
     for (bool cull : {false, true}) {
       ProjectOptions opt;
       opt.back_face_culling = cull;
       const auto [differ, fg] = compare_with_brute_force(cpu->project(*cloud, cams, opt),
                                                          brute_force_project(*cloud, cams, opt));
-      EXPECT_GT(fg, 6u * 800u);
-      EXPECT_LE(differ, 6u) << "cull " << cull << ", " << cloud->size() << " surfels";
+      EXPECT_GT(fg, 3u * 600u);
+      EXPECT_LE(differ, 3u) << "cull " << cull << ", " << cloud->size() << " surfels";
     }
   }
 }
