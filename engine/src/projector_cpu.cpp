@@ -307,7 +307,8 @@ struct ViewScratch {
   alignas(64) float nx[kClusterSize], ny[kClusterSize], nz[kClusterSize], z_min[kClusterSize];
   alignas(64) std::int32_t c_lo[kClusterSize], c_hi[kClusterSize];
   alignas(64) std::int32_t r_lo[kClusterSize], r_hi[kClusterSize];
-  std::vector<float> lx;  // camera-frame ray x per column, 7 spare entries for 8-wide kernels
+  std::vector<float> lx;   // camera-frame ray x per column, 7 spare entries for 8-wide kernels
+  Eigen::Isometry3f X_CW;  // the view's camera from world, inverted once per view
 
   // The clusters whose bounds meet rows [row0, row1), nearest first by z_near in 1024 depth
   // buckets (a counting sort: O(clusters)). The order makes the skipping of hidden clusters and
@@ -339,7 +340,7 @@ struct ViewScratch {
     const std::size_t n = s.clusters();
     for (auto* v : {&k_clo, &k_chi, &k_rlo, &k_rhi}) v->resize(n);
     k_znear.resize(n);
-    const Eigen::Isometry3f X_CW = cam.X_CW();
+    X_CW = cam.X_CW();
     compute_cluster_bounds(s.cx.data(), s.cy.data(), s.cz.data(), s.c_bound.data(), k_clo.data(),
                            k_chi.data(), k_rlo.data(), k_rhi.data(), k_znear.data(), n,
                            X_CW.linear(), X_CW.translation(), cam.K, opt.near_clip, opt.far_clip);
@@ -348,10 +349,10 @@ struct ViewScratch {
     for (int col = 0; col < cam.K.width + 7; ++col) lx[col] = (col + 0.5f - cam.K.cx) / cam.K.fx;
   }
 
-  // Surfels [begin, end) of the cloud into the camera frame, with their footprints.
+  // Surfels [begin, end) of the cloud into the camera frame (X_CW of prepare), with their
+  // footprints.
   void transform_cluster(const ClusteredCloud& s, std::size_t begin, std::size_t end,
                          const Camera& cam, const ProjectOptions& opt) {
-    const Eigen::Isometry3f X_CW = cam.X_CW();
     const Eigen::Matrix3f R = X_CW.linear();
     const Eigen::Vector3f t = X_CW.translation();
     const std::size_t n = end - begin;
