@@ -1,7 +1,9 @@
 #include "plan_commands.hpp"
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <optional>
@@ -35,6 +37,7 @@ struct PlanCommands::State {
   // plan
   std::string scene, frames, cloud, poses, task = "cup:handle", dataset, out, robot = "ur5";
   double completeness = 1.0, category_tolerance = PipelineOptions().category_tolerance;
+  double part_weight = PipelineOptions().part_vote_weight;
   bool no_filter = false, known_category = false;
   // paper: the simulated executor judges (the paper's criterion); mujoco: the MuJoCo physics
   // check judges too, beside it.
@@ -81,6 +84,7 @@ PipelineOptions pipeline_options(const PlanCommands::State& s) {
   o.perception.viewpoint_filter = !s.no_filter;
   o.known_category = s.known_category;
   o.category_tolerance = s.category_tolerance;
+  o.part_vote_weight = s.part_weight;
   o.categorize = s.query.categorize();
   o.segment = s.query.segment();
   o.backend = s.query.backend;
@@ -242,6 +246,23 @@ void add_category_tolerance(CLI::App* app, double& tolerance) {
       ->capture_default_str();
 }
 
+// --part-weight, for plan and eval grasps.
+void add_part_weight(CLI::App* app, double& weight) {
+  app->add_option("--part-weight", weight,
+                  "Weight of the task part's votes when the target is segmented: a point takes "
+                  "the part once more than 1/(1+weight) of its votes say so (1: the paper's rule)")
+      ->check(CLI::Validator(
+          [](const std::string& text) -> std::string {
+            char* end = nullptr;
+            const double w = std::strtod(text.c_str(), &end);
+            if (end == text.c_str() || *end != '\0' || !std::isfinite(w) || !(w > 0))
+              return "expected a finite number > 0 (1: the paper's rule), got '" + text + "'";
+            return "";
+          },
+          "FLOAT > 0"))
+      ->capture_default_str();
+}
+
 }  // namespace
 
 PlanCommands::PlanCommands() : state_(std::make_unique<State>()) {}
@@ -269,6 +290,7 @@ void PlanCommands::add_to(CLI::App& app) {
   s.plan->add_flag("--known-category", s.known_category,
                    "Every cluster is of the task's category: skip categorisation");
   add_category_tolerance(s.plan, s.category_tolerance);
+  add_part_weight(s.plan, s.part_weight);
   add_executor(s.plan, s.executor);
   s.plan->add_option("--out", s.out, "Output folder")->required();
   s.query.add_to(s.plan);
@@ -303,6 +325,7 @@ void PlanCommands::add_to(CLI::App& app) {
   s.eval_grasps->add_option("--markdown", s.markdown, "Write the summary table as Markdown");
   s.eval_grasps->add_option("--plot", s.plot, "Write the successes and failures as a PNG plot");
   add_category_tolerance(s.eval_grasps, s.category_tolerance);
+  add_part_weight(s.eval_grasps, s.part_weight);
   add_executor(s.eval_grasps, s.executor);
   s.eval_grasps->add_option("--physics-frames", s.physics_frames,
                             "With --executor mujoco: write each trial's frames under this folder");

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -184,6 +185,64 @@ TEST(Pipeline, CategoryToleranceAdmitsCloseRunnersUpOnly) {
   PipelineOptions bad;
   bad.category_tolerance = -0.1;
   EXPECT_THROW(Pipeline(dataset(), bad), InvalidInput);
+}
+
+// Precision and recall of the target's l* points against the scene's ground truth: each cluster
+// point takes the label of the nearest surfel of its truth object.
+struct PartRecovery {
+  int labelled = 0, truth = 0, correct = 0;
+  double precision() const { return labelled > 0 ? double(correct) / labelled : 0.0; }
+  double recall() const { return truth > 0 ? double(correct) / truth : 0.0; }
+};
+
+PartRecovery part_recovery(const RecognizedCluster& cluster, const TruthObject& truth, int part) {
+  PartRecovery r;
+  const SurfelCloud& c = cluster.cloud;
+  const int truth_part = truth.cloud.label_set.find(c.label_set.entries.at(part).name);
+  for (std::size_t j = 0; j < c.size(); ++j) {
+    double best = std::numeric_limits<double>::infinity();
+    int label = -1;
+    for (std::size_t k = 0; k < truth.cloud.size(); ++k) {
+      const double d = (truth.cloud.position(k) - c.position(j)).squaredNorm();
+      if (d < best) {
+        best = d;
+        label = truth.cloud.labels[k];
+      }
+    }
+    const bool is_part = label == truth_part, said_part = c.labels[j] == part;
+    r.truth += is_part;
+    r.labelled += said_part;
+    r.correct += is_part && said_part;
+  }
+  return r;
+}
+
+// The part prior (PipelineOptions::part_vote_weight) on cups whose handles the silhouettes hide
+// in many views: weighing the handle's votes 2x (the default) finds more of the true handle, and
+// what it adds is mostly handle. 1 is the paper's rule.
+TEST(Pipeline, PartWeightRecoversTheHandleTheSilhouettesHide) {
+  for (const std::uint64_t seed : {1037248706610227058ull, 10818823766056842806ull}) {
+    const Scene scene = two_objects({"cup", seed == 1037248706610227058ull ? "pan" : "jug"}, seed);
+    const std::vector<TruthObject> truth = scene_truth_objects(scene, ".");
+    PartRecovery with[2];
+    for (int w = 0; w < 2; ++w) {
+      PipelineOptions o;
+      o.part_vote_weight = w == 0 ? 1.0 : PipelineOptions().part_vote_weight;
+      const PipelineResult r = Pipeline(dataset(), o).run(scene, ".", {"cup", "handle"});
+      for (const RecognizedCluster& c : r.clusters)
+        if (c.segmented && c.truth_object == scene_index(scene, "cup"))
+          with[w] = part_recovery(c, truth.at(c.truth_object), 1);
+    }
+    // Measured: recall 0.47 -> 0.90 at precision 1.00 (seed ...058), 0.59 -> 0.78 at 0.99.
+    ASSERT_GT(with[0].truth, 0);
+    EXPECT_GE(with[1].recall(), with[0].recall() + 0.15) << "seed " << seed;
+    EXPECT_GE(with[1].precision(), 0.9) << "seed " << seed;
+  }
+  PipelineOptions bad;
+  for (const double w : {0.0, -1.0, std::numeric_limits<double>::infinity()}) {
+    bad.part_vote_weight = w;
+    EXPECT_THROW(Pipeline(dataset(), bad), InvalidInput) << w;
+  }
 }
 
 // Entering later: a known category skips categorisation; own grasps replace generation. Grasps

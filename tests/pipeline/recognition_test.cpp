@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <limits>
 
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/engine/threads.hpp"
@@ -121,6 +122,62 @@ TEST(Recognition, BareXyzCloudIsSegmentedLikeTheMesh) {
   EXPECT_EQ(ds.categories[cat.category].name, "mug");
   const Segmentation seg = segment(ds, ds.find_category("mug"), in.cloud, views);
   EXPECT_GE(accuracy(seg.labels, truth, ds.categories[ds.find_category("mug")].labels), 0.85);
+}
+
+// The part prior (SegmentOptions::favoured_label): the favoured label's summed votes are
+// scaled by the weight and nothing else changes; the provisional labels are the argmax of the
+// scaled votes (ties to the lower label), so the favoured part can only grow.
+TEST(Recognition, FavouredLabelScalesItsVotesOnly) {
+  const PartDataset ds = build_part_dataset(test::builtin_training_set({"mug"}, 3, 0), params());
+  const SurfelCloud cloud = unlabelled(test::builtin_variant("mug", 1));
+  const TestViews views = make_test_views(cloud, ds.params);
+  const int c = ds.find_category("mug");
+  const int labels = int(ds.categories[c].labels.size());
+  ASSERT_GE(labels, 2);
+  SegmentOptions plain;
+  plain.refine = Refinement::none;
+  const Segmentation base = segment(ds, c, cloud, views, plain);
+  for (int favoured = 0; favoured < labels; ++favoured) {
+    SegmentOptions so = plain;
+    so.favoured_label = favoured;
+    so.favoured_weight = 4.0;  // a power of two: the scaled sums are exact
+    const Segmentation seg = segment(ds, c, cloud, views, so);
+    ASSERT_EQ(seg.votes.points, int(cloud.size()));
+    ASSERT_EQ(seg.votes.labels, labels);
+    std::int64_t grew = 0;
+    for (int j = 0; j < seg.votes.points; ++j) {
+      for (int l = 0; l < labels; ++l)
+        ASSERT_EQ(seg.votes.at(j, l), base.votes.at(j, l) * (l == favoured ? 4.0 : 1.0))
+            << "point " << j << " label " << l;
+      if (!seg.votes.voted(j)) continue;
+      int argmax = 0;  // the definition, ties to the lower index
+      for (int l = 1; l < labels; ++l)
+        if (seg.votes.at(j, l) > seg.votes.at(j, argmax)) argmax = l;
+      ASSERT_EQ(seg.provisional[j], argmax) << "point " << j;
+      if (base.provisional[j] == favoured) {
+        ASSERT_EQ(seg.provisional[j], favoured) << "point " << j;
+      }
+      grew += seg.provisional[j] == favoured && base.provisional[j] != favoured;
+    }
+    // The weight matters here: some point with a minority of votes for the label changes.
+    EXPECT_GT(grew, 0) << ds.categories[c].labels[favoured];
+  }
+  // Weight 1 is no prior at all, through the graph cut too.
+  SegmentOptions one;
+  one.favoured_label = 1;
+  one.favoured_weight = 1.0;
+  EXPECT_EQ(segment(ds, c, cloud, views, one).labels, segment(ds, c, cloud, views).labels);
+  // Bad priors are typed errors.
+  SegmentOptions bad;
+  bad.favoured_label = labels;
+  EXPECT_THROW(segment(ds, c, cloud, views, bad), InvalidInput);
+  bad.favoured_label = -2;
+  EXPECT_THROW(segment(ds, c, cloud, views, bad), InvalidInput);
+  bad.favoured_label = 0;
+  for (const double w : {0.0, -2.0, std::numeric_limits<double>::quiet_NaN()}) {
+    bad.favoured_weight = w;
+    EXPECT_THROW(segment(ds, c, cloud, views, bad), InvalidInput) << w;
+  }
 }
 
 TEST(Recognition, BadRequestsAreTypedErrors) {

@@ -237,6 +237,7 @@ std::string grasp_eval_json(const GraspEvalOptions& o, const GraspEvalResult& r)
                               {"seed", o.seed},
                               {"train_per_category", o.train_per_category},
                               {"params", o.params},
+                              {"part_vote_weight", o.pipeline.part_vote_weight},
                               {"executor", o.physics ? "mujoco" : "paper"}}},
                             {"trials", trials},
                             {"summary", summary},

@@ -161,6 +161,8 @@ Pipeline::Pipeline(const PartDataset& dataset, PipelineOptions options)
     throw InvalidInput("pipeline: completeness must be in (0, 1]");
   if (!(options_.category_tolerance >= 0 && options_.category_tolerance <= 1))
     throw InvalidInput("pipeline: category_tolerance must be in [0, 1]");
+  if (!(std::isfinite(options_.part_vote_weight) && options_.part_vote_weight > 0))
+    throw InvalidInput("pipeline: part_vote_weight must be a finite number > 0");
   if (!(options_.obstacle_height > 0)) throw InvalidInput("pipeline: obstacle_height must be > 0");
 }
 
@@ -302,7 +304,10 @@ PipelineResult Pipeline::plan(Perception perception, const GraspTask& task, Task
     if (c == category) {
       t = Clock::now();
       try {
-        const Segmentation seg = segment(dataset_, c, rc.cloud, views, o.segment);
+        SegmentOptions so = o.segment;
+        so.favoured_label = part;
+        so.favoured_weight = o.part_vote_weight;
+        const Segmentation seg = segment(dataset_, c, rc.cloud, views, so);
         apply_segmentation(rc.cloud, seg, dc);
         rc.segmented = true;
         rc.part_points = int(std::count(seg.labels.begin(), seg.labels.end(), part));

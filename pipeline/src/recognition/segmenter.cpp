@@ -1,6 +1,8 @@
 #include "partgrasp/pipeline/recognition/segmenter.hpp"
 
 #include <chrono>
+#include <cmath>
+#include <string>
 
 #include <tbb/parallel_for.h>
 
@@ -75,6 +77,13 @@ Segmentation segment(const PartDataset& ds, int category, const SurfelCloud& clo
   const int labels = int(ds.categories[category].labels.size());
   if (labels == 0)
     throw InvalidInput("segment: category " + ds.categories[category].name + " has no part labels");
+  if (options.favoured_label < -1 || options.favoured_label >= labels)
+    throw InvalidInput("segment: favoured label " + std::to_string(options.favoured_label) +
+                       ", expected -1 (none) or 0.." + std::to_string(labels - 1) +
+                       " (the labels of " + ds.categories[category].name + ")");
+  if (!std::isfinite(options.favoured_weight) || !(options.favoured_weight > 0))
+    throw InvalidInput("segment: favoured weight " + std::to_string(options.favoured_weight) +
+                       ", expected a finite number > 0");
   const std::vector<std::int32_t> ids = ds.category_image_ids(category);
   const std::vector<const SlabImage*> bank = ds.bank(ids);
   if (bank.empty())
@@ -120,6 +129,10 @@ Segmentation segment(const PartDataset& ds, int category, const SurfelCloud& clo
   PointVotes votes(int(cloud.size()), labels);
   for (const auto& list : view_votes)
     for (const Vote& v : list) votes.at(v.point, v.label) += v.weight;
+  // The part prior, applied to the sums so that it does not depend on the view order.
+  if (options.favoured_label >= 0)
+    for (int j = 0; j < votes.points; ++j)
+      votes.at(j, options.favoured_label) *= options.favoured_weight;
   out.transfer_s = seconds_since(t0);
 
   // Step 4 and spec §6.
@@ -142,6 +155,7 @@ Segmentation segment(const PartDataset& ds, int category, const SurfelCloud& clo
       break;
   }
   out.refine_s = seconds_since(t0);
+  out.votes = std::move(votes);
   return out;
 }
 

@@ -73,6 +73,13 @@ struct PipelineOptions {
   // clusters that categorise as it outright (docs/plan.md, "Choosing the target"). 0 is
   // the paper's rule: only a cluster whose argmin is the task's category.
   double category_tolerance = 0.05;
+  // The task names the part, so its votes weigh this much more when the target is segmented
+  // (SegmentOptions::favoured_label): a point is labelled l* once more than 1 / (1 + weight) of
+  // its votes say l*, a third at the default. BiSH compares silhouettes, so a view with the handle
+  // in front of or behind the body matches images whose label there is the body; those views
+  // vote "body" on handle points, while the converse error is rare (docs/plan.md, "Favouring
+  // the task's part"). 1 is the paper's rule.
+  double part_vote_weight = 2.0;
   // Grasps and motion. `grasps.max_grasps` = 0 keeps every candidate.
   GraspOptions grasps;
   GraspMotionOptions motion;

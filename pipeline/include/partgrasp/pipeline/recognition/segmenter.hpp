@@ -30,6 +30,13 @@ struct SegmentOptions {
   IcmOptions icm;
   GraphCutOptions graphcut;
   bool prune = true;
+  // A prior for one part (docs/recognition.md, "Favouring the task's part"): the votes for
+  // label `favoured_label` are multiplied by `favoured_weight` before the provisional argmax and
+  // the refinement, so a point takes that label once more than 1 / (1 + weight) of its vote mass
+  // says so. -1 (the default) is the paper's rule, every label alike. The planning pipeline
+  // favours the task's part l* (PipelineOptions::part_vote_weight).
+  int favoured_label = -1;
+  double favoured_weight = 1.0;
 };
 
 struct Segmentation {
@@ -37,6 +44,7 @@ struct Segmentation {
   std::vector<int> provisional;              // l⁰ after the 1-NN fill
   std::vector<std::int32_t> matched_images;  // per test view: the dataset image it matched
   std::vector<std::int32_t> matched_values;  // and its BiSH
+  PointVotes votes;                          // V_j[l] as the labels were chosen from them
   std::int64_t voted_points = 0;
   double match_s = 0, transfer_s = 0, refine_s = 0;
 };
@@ -46,7 +54,8 @@ struct Segmentation {
 void apply_segmentation(SurfelCloud& cloud, const Segmentation& segmentation,
                         const DatasetCategory& category);
 
-// Throws InvalidInput for a category index out of range, NoSolution when no point gets a vote.
+// Throws InvalidInput for a category index out of range, a favoured label out of the category's
+// labels or a favoured weight that is not finite and > 0; NoSolution when no point gets a vote.
 Segmentation segment(const PartDataset& dataset, int category, const SurfelCloud& cloud,
                      const TestViews& test, const SegmentOptions& options = {});
 
