@@ -30,7 +30,7 @@ struct SegmentOptions {
   IcmOptions icm;
   GraphCutOptions graphcut;
   bool prune = true;
-  // A prior for one part (docs/recognition.md, "Favouring the task's part"): the votes for
+  // A prior for one part (docs/recognition.md, "A prior for one part"): the votes for
   // label `favoured_label` are multiplied by `favoured_weight` before the provisional argmax and
   // the refinement, so a point takes that label once more than 1 / (1 + weight) of its vote mass
   // says so. -1 (the default) is the paper's rule, every label alike. The planning pipeline
