@@ -187,34 +187,32 @@ TEST(Pipeline, CategoryToleranceAdmitsCloseRunnersUpOnly) {
   EXPECT_THROW(Pipeline(dataset(), bad), InvalidInput);
 }
 
-// Precision and recall of the target's l* points against the scene's ground truth: each cluster
-// point takes the label of the nearest surfel of its truth object.
+// Precision and recall of a cluster's l* points against the scene's ground truth: the truth
+// (object, part) that the fused map keeps per surfel (SurfelMap::object, part), as eval scans
+// scores it, over the cluster's points of its own object.
 struct PartRecovery {
   int labelled = 0, truth = 0, correct = 0;
   double precision() const { return labelled > 0 ? double(correct) / labelled : 0.0; }
   double recall() const { return truth > 0 ? double(correct) / truth : 0.0; }
 };
 
-PartRecovery part_recovery(const RecognizedCluster& cluster, const TruthObject& truth, int part) {
-  PartRecovery r;
-  const SurfelCloud& c = cluster.cloud;
-  const int truth_part = truth.cloud.label_set.find(c.label_set.entries.at(part).name);
-  for (std::size_t j = 0; j < c.size(); ++j) {
-    double best = std::numeric_limits<double>::infinity();
-    int label = -1;
-    for (std::size_t k = 0; k < truth.cloud.size(); ++k) {
-      const double d = (truth.cloud.position(k) - c.position(j)).squaredNorm();
-      if (d < best) {
-        best = d;
-        label = truth.cloud.labels[k];
-      }
-    }
-    const bool is_part = label == truth_part, said_part = c.labels[j] == part;
-    r.truth += is_part;
-    r.labelled += said_part;
-    r.correct += is_part && said_part;
+PartRecovery part_recovery(const PipelineResult& r, const RecognizedCluster& cluster,
+                           const Scene& scene, int part) {
+  PartRecovery out;
+  const SurfelMap& map = r.perception.map;
+  const std::vector<std::int32_t>& indices = r.perception.objects.at(cluster.cluster).indices;
+  const int o = cluster.truth_object;
+  const std::string& part_name = cluster.cloud.label_set.entries.at(part).name;
+  for (std::size_t j = 0; j < indices.size(); ++j) {
+    const std::int32_t i = indices[j];
+    if (map.object[i] != o || map.part[i] < 0) continue;
+    const bool is_part = scene.objects[o].parts[map.part[i]] == part_name;
+    const bool said_part = cluster.cloud.labels[j] == part;
+    out.truth += is_part;
+    out.labelled += said_part;
+    out.correct += is_part && said_part;
   }
-  return r;
+  return out;
 }
 
 // The part prior (PipelineOptions::part_vote_weight) on cups whose handles the silhouettes hide
@@ -223,7 +221,6 @@ PartRecovery part_recovery(const RecognizedCluster& cluster, const TruthObject& 
 TEST(Pipeline, PartWeightRecoversTheHandleTheSilhouettesHide) {
   for (const std::uint64_t seed : {1037248706610227058ull, 10818823766056842806ull}) {
     const Scene scene = two_objects({"cup", seed == 1037248706610227058ull ? "pan" : "jug"}, seed);
-    const std::vector<TruthObject> truth = scene_truth_objects(scene, ".");
     PartRecovery with[2];
     for (int w = 0; w < 2; ++w) {
       PipelineOptions o;
@@ -231,9 +228,9 @@ TEST(Pipeline, PartWeightRecoversTheHandleTheSilhouettesHide) {
       const PipelineResult r = Pipeline(dataset(), o).run(scene, ".", {"cup", "handle"});
       for (const RecognizedCluster& c : r.clusters)
         if (c.segmented && c.truth_object == scene_index(scene, "cup"))
-          with[w] = part_recovery(c, truth.at(c.truth_object), 1);
+          with[w] = part_recovery(r, c, scene, 1);
     }
-    // Measured: recall 0.47 -> 0.90 at precision 1.00 (seed ...058), 0.59 -> 0.78 at 0.99.
+    // Measured: recall 0.48 -> 0.91 at precision 1.00 (seed ...058), 0.59 -> 0.79 at 0.99.
     ASSERT_GT(with[0].truth, 0);
     EXPECT_GE(with[1].recall(), with[0].recall() + 0.15) << "seed " << seed;
     EXPECT_GE(with[1].precision(), 0.9) << "seed " << seed;
