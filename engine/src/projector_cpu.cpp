@@ -378,7 +378,7 @@ inline bool footprint_nearer_than(float z, int c_lo, int c_hi, int r_lo, int r_h
   return true;
 }
 
-// The images of view v, rows [row0, row1), with the pixel kernel Lanes (splat_lanes.hpp).
+// One task: the images of view v, rows [row0, row1).
 struct ViewTask {
   const ClusteredCloud& cloud;
   const Camera& cam;
@@ -387,6 +387,7 @@ struct ViewTask {
   int v, row0, row1;
 };
 
+// Draws one task with the pixel kernel Lanes (splat_lanes.hpp).
 template <class Lanes>
 inline void splat_view(const ViewTask& task, ViewScratch& f) {
   const ClusteredCloud& s = task.cloud;

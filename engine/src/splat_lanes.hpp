@@ -42,8 +42,8 @@ struct RowSplat {
 // is covered if the ray is not grazing (|cos| >= 0.05), t > 0 and |q - p| <= r. The surfel
 // then becomes the visible one if it is nearer by more than kDepthTieTolerance, or within that
 // tolerance of the visible one and of lower index: so the outcome does not depend on the order
-// in which surfels are drawn. Returns whether the surfel won the pixel.
-inline bool splat_pixel(const RowSplat& s, float lx, float& depth, std::int32_t& visible) {
+// in which surfels are drawn.
+inline void splat_pixel(const RowSplat& s, float lx, float& depth, std::int32_t& visible) {
   const float ln = lx * s.nx + s.ln_row;
   const float t = s.pn / ln;
   const float dx = t * lx - s.px, dy = t * s.ly - s.py, dz = t - s.pz;
@@ -51,7 +51,6 @@ inline bool splat_pixel(const RowSplat& s, float lx, float& depth, std::int32_t&
                        (dx * dx + dy * dy + dz * dz <= s.r2);
   const bool wins = (t < depth * kDepthKeep) | ((t <= depth * kDepthNear) & (s.id < visible));
   if (covered & wins) depth = t, visible = s.id;
-  return covered & wins;
 }
 
 // The interface every kernel has:
