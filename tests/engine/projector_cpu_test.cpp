@@ -201,16 +201,6 @@ TEST(CpuProjector, ResultIsIdenticalOnAnyThreadCount) {
   EXPECT_EQ(one_view.depth, many_view.depth);
 }
 
-// Sets an environment variable for one scope.
-class ScopedEnv {
- public:
-  ScopedEnv(const char* name, const char* value) : name_(name) { setenv(name, value, 1); }
-  ~ScopedEnv() { unsetenv(name_); }
-
- private:
-  const char* name_;
-};
-
 // The SSE2 (4 pixels) and AVX2 (8 pixels) kernels do the same float operations per pixel: the
 // images are identical, bit for bit, at image edges and with culling too.
 TEST(CpuProjector, Sse2AndAvx2KernelsGiveIdenticalImages) {
@@ -226,11 +216,11 @@ TEST(CpuProjector, Sse2AndAvx2KernelsGiveIdenticalImages) {
       opt.back_face_culling = cull;
       ImageBatch sse2, avx2;
       {
-        ScopedEnv isa("PARTGRASP_CPU_ISA", "sse2");
+        test::ScopedEnv isa("PARTGRASP_CPU_ISA", "sse2");
         sse2 = cpu->project(*cloud, cams, opt);
       }
       {
-        ScopedEnv isa("PARTGRASP_CPU_ISA", "avx2");
+        test::ScopedEnv isa("PARTGRASP_CPU_ISA", "avx2");
         avx2 = cpu->project(*cloud, cams, opt);
       }
       EXPECT_GT(count_foreground(sse2.mask_view(0)), 5000);
@@ -244,7 +234,7 @@ TEST(CpuProjector, Sse2AndAvx2KernelsGiveIdenticalImages) {
 }
 
 TEST(CpuProjector, UnknownInstructionSetIsRefused) {
-  ScopedEnv isa("PARTGRASP_CPU_ISA", "neon9");
+  test::ScopedEnv isa("PARTGRASP_CPU_ISA", "neon9");
   try {
     make_projector("cpu")->project(test::sphere_cloud(10, 1.f, 0.1f),
                                    grid_for(test::sphere_cloud(10, 1.f, 0.1f), 16));

@@ -21,6 +21,7 @@
 #include "partgrasp/engine/projector.hpp"
 #include "partgrasp/engine/view_set.hpp"
 #include "partgrasp/kernels/mask_view.hpp"
+#include "test_support.hpp"
 
 namespace partgrasp {
 namespace {
@@ -44,25 +45,6 @@ bool allow_no_egl() {
     FAIL() << "make_projector(\"egl\") threw Unavailable: " << e.what()           \
            << " (set PARTGRASP_ALLOW_NO_EGL=1 to skip on a machine without EGL)"; \
   }
-
-// Sets an environment variable for the scope's life and restores the old value.
-class ScopedEnv {
- public:
-  ScopedEnv(const char* name, const char* value) : name_(name) {
-    if (const char* old = std::getenv(name)) old_ = old;
-    setenv(name, value, 1);
-  }
-  ~ScopedEnv() {
-    if (old_)
-      setenv(name_, old_->c_str(), 1);
-    else
-      unsetenv(name_);
-  }
-
- private:
-  const char* name_;
-  std::optional<std::string> old_;
-};
 
 // ---- clouds ---------------------------------------------------------------------------------
 
@@ -479,7 +461,7 @@ TEST(EglProjector, PlatformCanBeForced) {
   const SurfelCloud cloud = sphere_cloud(2000, 0.1f, 0.009f);
   const auto cams = grid_views(cloud, Intrinsics::square(128));
   {
-    ScopedEnv env("PARTGRASP_EGL_PLATFORM", "surfaceless");
+    test::ScopedEnv env("PARTGRASP_EGL_PLATFORM", "surfaceless");
     const EglRendererInfo info = egl_renderer_info();
     EXPECT_EQ(info.platform, "surfaceless");
     EXPECT_EQ(info.device_index, -1);
@@ -487,7 +469,7 @@ TEST(EglProjector, PlatformCanBeForced) {
   }
   {
     // Mesa lists its software device, so the device platform works without a GPU as well.
-    ScopedEnv env("PARTGRASP_EGL_PLATFORM", "device");
+    test::ScopedEnv env("PARTGRASP_EGL_PLATFORM", "device");
     const EglRendererInfo info = egl_renderer_info();
     EXPECT_EQ(info.platform, "device");
     EXPECT_GE(info.device_index, 0);
@@ -496,7 +478,7 @@ TEST(EglProjector, PlatformCanBeForced) {
     expect_agree(*make_projector("egl"), cloud, cams, {}, "device platform");
   }
   {
-    ScopedEnv env("PARTGRASP_EGL_PLATFORM", "vulkan");
+    test::ScopedEnv env("PARTGRASP_EGL_PLATFORM", "vulkan");
     EXPECT_THROW(make_projector("egl"), InvalidInput);
   }
 }

@@ -30,6 +30,19 @@ class TempDir {
   std::filesystem::path path_;
 };
 
+// Sets an environment variable for the scope's life and restores the old value.
+class ScopedEnv {
+ public:
+  ScopedEnv(const char* name, const char* value);
+  ~ScopedEnv();
+  ScopedEnv(const ScopedEnv&) = delete;
+  ScopedEnv& operator=(const ScopedEnv&) = delete;
+
+ private:
+  const char* name_;
+  std::optional<std::string> old_;
+};
+
 // Writes `text` to `path` as is (bytes).
 void write_text(const std::filesystem::path& path, const std::string& text);
 
