@@ -17,6 +17,40 @@ option(PARTGRASP_WITH_EGL "Build the EGL/OpenGL projection backend" ON)
 option(PARTGRASP_NATIVE "Tune for this machine (-march=native). Off: Debian's PCL is built without it, and mixing breaks Eigen alignment" OFF)
 set(PARTGRASP_SANITIZE "" CACHE STRING "Comma-separated sanitizers, e.g. address,undefined or thread")
 option(PARTGRASP_FUZZ "Build the libFuzzer harnesses of the readers (clang; scripts/fuzz.sh)" OFF)
+# The CUDA nearest-image search (issue 12): on by default when CMake finds a CUDA compiler. It is
+# built for Hopper (sm_90, with PTX for newer GPUs) and Ampere (sm_80); without a GPU at run time
+# the GPU path reports itself unavailable and the CPU path runs.
+if(NOT DEFINED PARTGRASP_CUDA)
+  if(NOT DEFINED CMAKE_CUDA_COMPILER AND NOT DEFINED ENV{CUDACXX}
+     AND EXISTS /usr/local/cuda/bin/nvcc)
+    set(CMAKE_CUDA_COMPILER /usr/local/cuda/bin/nvcc)  # the toolkit's place, often not on PATH
+  endif()
+  include(CheckLanguage)
+  check_language(CUDA)
+  set(_cuda_default OFF)
+  if(CMAKE_CUDA_COMPILER)
+    set(_cuda_default ON)
+  endif()
+endif()
+option(PARTGRASP_CUDA "Build the CUDA BiSH search (needs nvcc)" ${_cuda_default})
+if(PARTGRASP_CUDA)
+  if(NOT DEFINED CMAKE_CUDA_ARCHITECTURES)
+    set(CMAKE_CUDA_ARCHITECTURES 80-real 90)
+  endif()
+  enable_language(CUDA)
+  find_package(CUDAToolkit REQUIRED)
+  # The .cu files take the C++ standard of the rest (CMAKE_CXX_STANDARD), but CMake 3.25 knows
+  # no C++20 flag for nvcc and refuses to configure: tell it (nvcc 12 and later take it).
+  set(CMAKE_CUDA_STANDARD 20)
+  set(CMAKE_CUDA_STANDARD_REQUIRED ON)
+  if(NOT CMAKE_CUDA20_STANDARD_COMPILE_OPTION)
+    set(CMAKE_CUDA20_STANDARD_COMPILE_OPTION "-std=c++20")
+    set(CMAKE_CUDA20_EXTENSION_COMPILE_OPTION "-std=c++20")
+  endif()
+  message(STATUS "partgrasp: CUDA search on (${CMAKE_CUDA_COMPILER}, architectures ${CMAKE_CUDA_ARCHITECTURES})")
+else()
+  message(STATUS "partgrasp: CUDA search off")
+endif()
 
 include(cmake/partgrasp_options.cmake)
 # Install layout (bin, lib, include) for the layers' install() rules and the package below.

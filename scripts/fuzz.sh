@@ -16,7 +16,8 @@ build=build-fuzz
 if [ ! -f "$build/build.ninja" ]; then
   cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release \
     -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
-    -DPARTGRASP_FUZZ=ON -DPARTGRASP_BUILD_TESTS=OFF -DPARTGRASP_BUILD_BENCH=OFF >/dev/null
+    -DPARTGRASP_FUZZ=ON -DPARTGRASP_BUILD_TESTS=OFF -DPARTGRASP_BUILD_BENCH=OFF \
+    -DPARTGRASP_CUDA=OFF >/dev/null
 fi
 ninja -C "$build" fuzz_targets >/dev/null
 

@@ -77,6 +77,7 @@ fi
 cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE=-O1 \
   -DCMAKE_C_FLAGS_RELEASE=-O1 "${launcher[@]}" \
   -DPARTGRASP_SANITIZE="$sanitize" -DPARTGRASP_BUILD_BENCH=OFF -DPARTGRASP_BUILD_PYTHON=OFF \
+  -DPARTGRASP_CUDA=OFF \
   "${tbb_option[@]}" >/dev/null
 
 # Build only what the chosen labels run: the test programs of each layer label, and the CLI for

@@ -147,6 +147,37 @@ inline SlabSet random_slab_set(std::mt19937_64& rng, Direction direction, int co
   return make_slab_set(direction, count, length, specs);
 }
 
+// A random slab image: 0..max_row_slabs and 0..max_col_slabs slabs (a direction without slabs
+// one time in `empty_one_in`; 0: never) over lines of `length` positions.
+inline SlabImage random_slab_image(std::mt19937_64& rng, int length, int max_row_slabs,
+                                   int max_col_slabs, int empty_one_in = 0) {
+  auto count = [&](int most) {
+    if (empty_one_in > 0 && rng() % std::uint64_t(empty_one_in) == 0) return 0;
+    return 1 + int(rng() % std::uint64_t(most));
+  };
+  const int rows = count(max_row_slabs), cols = count(max_col_slabs);
+  return {random_slab_set(rng, Direction::rows, rows, length),
+          random_slab_set(rng, Direction::cols, cols, length)};
+}
+
+// A silhouette-like mask of size×size: a union of 1-4 random ellipses, cut by make_slab_image()
+// into at most `target` slabs a direction (the slabs that dataset images and test views have).
+inline SlabImage random_mask_slab_image(std::mt19937_64& rng, int size, int target) {
+  std::vector<std::uint8_t> mask(std::size_t(size) * size, 0);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const int blobs = 1 + int(rng() % 4);
+  for (int b = 0; b < blobs; ++b) {
+    const double cx = size * (0.2 + 0.6 * unit(rng)), cy = size * (0.2 + 0.6 * unit(rng));
+    const double rx = size * (0.05 + 0.3 * unit(rng)), ry = size * (0.05 + 0.3 * unit(rng));
+    for (int r = 0; r < size; ++r)
+      for (int c = 0; c < size; ++c) {
+        const double u = (c - cx) / rx, v = (r - cy) / ry;
+        if (u * u + v * v <= 1.0) mask[std::size_t(r) * size + c] = 1;
+      }
+  }
+  return make_slab_image(MaskView{size, size, mask.data(), size}, target, true);
+}
+
 // The path the reference's findMincost returns for a pairing, from (m-1, n-1) back to row 0:
 // (i, σ(i)) for each entry, then an extra (0, 0) when σ(0) != 0 or there is one entry (its
 // backtrack always ends by appending (0, 0); see SlabPairing). Swapped pairings give (j, τ(j)).

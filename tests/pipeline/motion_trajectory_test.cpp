@@ -216,9 +216,10 @@ TEST(Trajectory, BadCsvFilesNameTheLine) {
     std::string message;
     EXPECT_EQ(csv_error_line(dir, c.text, &message), c.line) << c.text;
     EXPECT_NE(message.find(c.expected), std::string::npos) << message;
-    if (c.line > 0)
+    if (c.line > 0) {
       EXPECT_NE(message.find("x.csv line " + std::to_string(c.line) + ": "), std::string::npos)
           << message;
+    }
   }
   const std::string missing =
       test::error_of<ParseError>([&] { read_trajectory_csv(dir / "missing.csv"); });

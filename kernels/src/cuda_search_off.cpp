@@ -1,0 +1,44 @@
+// The CUDA search of a build without CUDA (PARTGRASP_CUDA off, or no CUDA compiler found): it
+// reports itself unavailable, so callers search on the CPU (cuda_search.cu is the real one).
+#include "partgrasp/kernels/cuda_search.hpp"
+
+namespace partgrasp {
+
+namespace {
+constexpr const char* kNotBuilt =
+    "partgrasp was built without the CUDA search (PARTGRASP_CUDA=OFF, or CMake found no CUDA "
+    "compiler)";
+}
+
+CudaDeviceInfo cuda_device_info() {
+  CudaDeviceInfo info;
+  info.reason = kNotBuilt;
+  return info;
+}
+
+struct CudaImageBank::Impl {};
+
+CudaImageBank::CudaImageBank(std::span<const SlabImage* const>) {
+  throw CudaUnavailable(std::string("cuda search: ") + kNotBuilt);
+}
+CudaImageBank::~CudaImageBank() = default;
+CudaImageBank::CudaImageBank(CudaImageBank&&) noexcept = default;
+CudaImageBank& CudaImageBank::operator=(CudaImageBank&&) noexcept = default;
+
+int CudaImageBank::size() const {
+  throw CudaUnavailable(kNotBuilt);
+}
+std::size_t CudaImageBank::device_bytes() const {
+  throw CudaUnavailable(kNotBuilt);
+}
+std::vector<NearestImage> CudaImageBank::nearest(std::span<const SlabImage* const>,
+                                                 const SearchOptions&, SearchStats*) const {
+  throw CudaUnavailable(kNotBuilt);
+}
+std::vector<NearestImage> CudaImageBank::nearest(std::span<const SlabImage* const>,
+                                                 std::span<const std::int32_t>,
+                                                 const SearchOptions&, SearchStats*) const {
+  throw CudaUnavailable(kNotBuilt);
+}
+
+}  // namespace partgrasp

@@ -1,0 +1,96 @@
+#include "partgrasp/kernels/flat_bank.hpp"
+
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "flat_bish.hpp"
+
+namespace partgrasp {
+
+namespace {
+
+std::string where(std::size_t image, int d) {
+  return "flat bank: image " + std::to_string(image) + (d == 0 ? " rows" : " cols");
+}
+
+void append_set(const SlabSet& set, std::size_t image, int d, FlatSlabBank& bank) {
+  if (set.count() > kMaxSlabs)
+    throw std::invalid_argument(where(image, d) + ": " + std::to_string(set.count()) +
+                                " slabs, expected 0.." + std::to_string(kMaxSlabs));
+  bank.slab_begin.push_back(std::int32_t(bank.first.size()));
+  bank.slab_count.push_back(set.count());
+  bank.length.push_back(set.length);
+  for (int k = 0; k < set.count(); ++k) {
+    const Slab& s = set.slabs[k];
+    // The per-pair code reads run_count + 1 hole intervals, as hole_class() makes them.
+    const int holes = s.run_count == 0 ? 0 : s.run_count + 1;
+    if (s.run_count < 0 || s.hole_count != holes)
+      throw std::invalid_argument(where(image, d) + " slab " + std::to_string(k) + ": " +
+                                  std::to_string(s.run_count) + " runs and " +
+                                  std::to_string(s.hole_count) + " hole intervals, expected " +
+                                  std::to_string(holes));
+    if (bank.runs.size() + std::size_t(s.run_count) + std::size_t(holes) >
+        std::numeric_limits<std::uint32_t>::max())
+      throw std::invalid_argument(where(image, d) + ": more runs than a 32-bit offset holds");
+    bank.first.push_back(s.first);
+    bank.last.push_back(s.last);
+    bank.run_count.push_back(s.run_count);
+    bank.run_begin.push_back(std::uint32_t(bank.runs.size()));
+    const std::span<const Run> line = set.line(k);
+    bank.runs.insert(bank.runs.end(), line.begin(), line.end());
+    bank.hole_begin.push_back(std::uint32_t(bank.runs.size()));
+    const std::span<const Run> hole_class = set.holes(k);
+    bank.runs.insert(bank.runs.end(), hole_class.begin(), hole_class.end());
+  }
+}
+
+flat::BankView view_of(const FlatSlabBank& b) {
+  return {b.slab_begin.data(), b.slab_count.data(), b.length.data(),
+          b.first.data(),      b.last.data(),       b.run_count.data(),
+          b.run_begin.data(),  b.hole_begin.data(), b.runs.data()};
+}
+
+void check_index(const FlatSlabBank& bank, int i, const char* what) {
+  if (i < 0 || i >= bank.images())
+    throw std::invalid_argument(std::string("flat_bish: ") + what + " image " + std::to_string(i) +
+                                " of " + std::to_string(bank.images()));
+}
+
+}  // namespace
+
+std::size_t FlatSlabBank::bytes() const {
+  return (slab_begin.size() + slab_count.size() + length.size()) * sizeof(std::int32_t) +
+         (first.size() + last.size() + run_count.size()) * sizeof(std::int16_t) +
+         (run_begin.size() + hole_begin.size()) * sizeof(std::uint32_t) + runs.size() * sizeof(Run);
+}
+
+FlatSlabBank make_flat_bank(std::span<const SlabImage* const> images) {
+  FlatSlabBank bank;
+  bank.slab_begin.reserve(2 * images.size());
+  for (std::size_t i = 0; i < images.size(); ++i) {
+    if (images[i] == nullptr)
+      throw std::invalid_argument("flat bank: image " + std::to_string(i) + " is null");
+    append_set(images[i]->rows, i, 0, bank);
+    append_set(images[i]->cols, i, 1, bank);
+  }
+  return bank;
+}
+
+int flat_bish(const FlatSlabBank& tests, int t, const FlatSlabBank& data, int d,
+              const BishOptions& options) {
+  check_index(tests, t, "test");
+  check_index(data, d, "dataset");
+  return flat::pair_value<false>(view_of(tests), t, view_of(data), d, options.dp_compat,
+                                 options.both_directions);
+}
+
+int flat_bish_lower_bound(const FlatSlabBank& tests, int t, const FlatSlabBank& data, int d,
+                          const BishOptions& options) {
+  check_index(tests, t, "test");
+  check_index(data, d, "dataset");
+  return flat::pair_value<true>(view_of(tests), t, view_of(data), d, options.dp_compat,
+                                options.both_directions);
+}
+
+}  // namespace partgrasp

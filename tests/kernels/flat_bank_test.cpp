@@ -1,0 +1,131 @@
+// The flat per-pair code that the CUDA kernels run (kernels/src/flat_bish.hpp), run here on the
+// host: on every pair it must give exactly bish() and bish_lower_bound(), in compat and clean
+// mode, rows only and both directions.
+#include "partgrasp/kernels/flat_bank.hpp"
+
+#include <gtest/gtest.h>
+
+#include <random>
+#include <stdexcept>
+#include <vector>
+
+#include "slab_fixtures.hpp"
+
+namespace partgrasp {
+namespace {
+
+std::vector<const SlabImage*> pointers(const std::vector<SlabImage>& images) {
+  std::vector<const SlabImage*> out;
+  for (const SlabImage& image : images) out.push_back(&image);
+  return out;
+}
+
+// Every (test, data) pair of two image lists, through both paths, for all four option sets.
+// Adds the number of pairs compared (per option set) to `pairs`.
+void expect_flat_equals_bish(const std::vector<SlabImage>& tests,
+                             const std::vector<SlabImage>& data, int& pairs) {
+  const FlatSlabBank flat_tests = make_flat_bank(pointers(tests));
+  const FlatSlabBank flat_data = make_flat_bank(pointers(data));
+  for (std::size_t t = 0; t < tests.size(); ++t)
+    for (std::size_t d = 0; d < data.size(); ++d) {
+      for (const bool compat : {true, false})
+        for (const bool both : {true, false}) {
+          const BishOptions options{compat, both};
+          ASSERT_EQ(flat_bish(flat_tests, int(t), flat_data, int(d), options),
+                    bish(tests[t], data[d], options))
+              << "test " << t << " data " << d << " compat " << compat << " both " << both;
+          ASSERT_EQ(flat_bish_lower_bound(flat_tests, int(t), flat_data, int(d), options),
+                    bish_lower_bound(tests[t], data[d], options))
+              << "test " << t << " data " << d << " compat " << compat << " both " << both;
+        }
+      ++pairs;
+    }
+}
+
+TEST(FlatBank, RandomLinesGiveBishOnTwentyThousandPairs) {
+  std::mt19937_64 rng(1212);
+  int pairs = 0;
+  for (int round = 0; round < 20; ++round) {
+    const int length = 3 + int(rng() % 60);
+    std::vector<SlabImage> tests, data;
+    // Up to 20 slabs either side (m < n, m = n and m > n all occur), a side without slabs now
+    // and then, multi-run lines often.
+    for (int k = 0; k < 25; ++k) tests.push_back(test::random_slab_image(rng, length, 20, 20, 15));
+    for (int k = 0; k < 40; ++k) data.push_back(test::random_slab_image(rng, length, 20, 20, 15));
+    expect_flat_equals_bish(tests, data, pairs);
+    if (HasFatalFailure()) return;
+  }
+  EXPECT_EQ(pairs, 20000);
+}
+
+TEST(FlatBank, SilhouetteSlabsGiveBish) {
+  std::mt19937_64 rng(77);
+  std::vector<SlabImage> tests, data;
+  for (int k = 0; k < 40; ++k) tests.push_back(test::random_mask_slab_image(rng, 64, 12));
+  for (int k = 0; k < 80; ++k) data.push_back(test::random_mask_slab_image(rng, 64, 12));
+  int pairs = 0;
+  expect_flat_equals_bish(tests, data, pairs);
+  EXPECT_EQ(pairs, 3200);
+}
+
+TEST(FlatBank, TheLimitOfSlabsIsTheCpuOne) {
+  std::mt19937_64 rng(5);
+  std::vector<SlabImage> images = {test::random_slab_image(rng, 40, kMaxSlabs, kMaxSlabs),
+                                   test::random_slab_image(rng, 40, 3, 3)};
+  images[0] = {test::random_slab_set(rng, Direction::rows, kMaxSlabs, 40),
+               test::random_slab_set(rng, Direction::cols, 1, 40)};
+  int pairs = 0;
+  expect_flat_equals_bish(images, images, pairs);
+  EXPECT_EQ(pairs, 4);
+}
+
+TEST(FlatBank, LayoutIndexesEveryImageAndSlab) {
+  std::mt19937_64 rng(9);
+  std::vector<SlabImage> images;
+  for (int k = 0; k < 30; ++k) images.push_back(test::random_slab_image(rng, 20, 6, 6, 4));
+  const FlatSlabBank bank = make_flat_bank(pointers(images));
+  ASSERT_EQ(bank.images(), 30);
+  std::size_t slabs = 0;
+  for (int i = 0; i < 30; ++i)
+    for (int d = 0; d < 2; ++d) {
+      const SlabSet& set = d == 0 ? images[i].rows : images[i].cols;
+      ASSERT_EQ(bank.slab_begin[2 * i + d], int(slabs));
+      ASSERT_EQ(bank.slab_count[2 * i + d], set.count());
+      ASSERT_EQ(bank.length[2 * i + d], set.length);
+      for (int k = 0; k < set.count(); ++k, ++slabs) {
+        // (partgrasp::Run: inside a TEST, plain Run names testing::Test::Run.)
+        const std::span<const partgrasp::Run> line = set.line(k), holes = set.holes(k);
+        ASSERT_EQ(bank.run_count[slabs], int(line.size()));
+        for (std::size_t r = 0; r < line.size(); ++r)
+          ASSERT_EQ(bank.runs[bank.run_begin[slabs] + r], line[r]);
+        for (std::size_t r = 0; r < holes.size(); ++r)
+          ASSERT_EQ(bank.runs[bank.hole_begin[slabs] + r], holes[r]);
+      }
+    }
+  EXPECT_EQ(bank.first.size(), slabs);
+  EXPECT_GT(bank.bytes(), slabs * 20);
+}
+
+TEST(FlatBank, BadImagesAreRefused) {
+  std::mt19937_64 rng(3);
+  const SlabImage good = test::random_slab_image(rng, 16, 3, 3);
+  const std::vector<const SlabImage*> with_null = {&good, nullptr};
+  EXPECT_THROW(make_flat_bank(with_null), std::invalid_argument);
+
+  SlabImage too_many = good;
+  too_many.rows = test::random_slab_set(rng, Direction::rows, kMaxSlabs + 1, 16);
+  const std::vector<const SlabImage*> big = {&too_many};
+  try {
+    make_flat_bank(big);
+    FAIL() << "65 slabs were accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("image 0 rows: 65 slabs"), std::string::npos) << e.what();
+  }
+
+  const FlatSlabBank bank = make_flat_bank(std::vector<const SlabImage*>{&good});
+  EXPECT_THROW(flat_bish(bank, 1, bank, 0, {}), std::invalid_argument);
+  EXPECT_THROW(flat_bish_lower_bound(bank, 0, bank, -1, {}), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace partgrasp
