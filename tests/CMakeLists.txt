@@ -128,3 +128,17 @@ if(TARGET pipeline_execution_mujoco_render_test)
   target_link_libraries(pipeline_execution_mujoco_render_test PRIVATE mujoco::mujoco)
   target_sources(pipeline_execution_mujoco_render_test PRIVATE support/mesa_leak_check_off.cpp)
 endif()
+
+# The GPU check's programs (tests/gpu; scripts/gpu-check.sh builds them standalone on the GPU
+# machine). Here: the exporter of PSB slab images, the benchmark (its CPU half is the 2-core
+# figure the GPU is compared with) and the PSB search test, which skips without a GPU.
+add_executable(gpu_export_psb_bank gpu/export_psb_bank.cpp)
+target_include_directories(gpu_export_psb_bank PRIVATE gpu)
+target_link_libraries(gpu_export_psb_bank PRIVATE partgrasp::pipeline partgrasp_flags)
+add_executable(gpu_bench gpu/gpu_bench.cpp)
+target_include_directories(gpu_bench PRIVATE gpu kernels)
+target_link_libraries(gpu_bench PRIVATE partgrasp::engine partgrasp_test_support partgrasp_flags)
+add_executable(gpu_psb_search_test gpu/psb_search_test.cpp)
+target_include_directories(gpu_psb_search_test PRIVATE gpu)
+target_link_libraries(gpu_psb_search_test PRIVATE partgrasp::kernels GTest::gtest_main partgrasp_flags)
+gtest_discover_tests(gpu_psb_search_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS kernels)

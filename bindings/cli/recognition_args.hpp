@@ -27,10 +27,13 @@ struct QueryArgs {
   std::string weights = "ref-clean";
   std::string transfer = "clean";
   std::string backend = "cpu";
+  std::string device = "cpu";
   bool no_prune = false;
   bool all_images = false;
   double lambda = 4.0;
   int graph_k = 10;
+
+  mutable bool device_note_said = false;
 
   void add_to(CLI::App* c) {
     c->add_option("--bish-s", bish_s,
@@ -50,11 +53,26 @@ struct QueryArgs {
     c->add_option("--graph-k", graph_k, "Graph cut: neighbours of the kNN graph")
         ->capture_default_str()
         ->check(CLI::Range(1, 100));
+    c->add_option("--device", device,
+                  "Where the BiSH searches run: cpu or cuda (an NVIDIA GPU; same results). Without "
+                  "a usable GPU, cuda says why and searches on the CPU")
+        ->capture_default_str()
+        ->check(CLI::IsMember({"cpu", "cuda"}));
     c->add_flag("--no-prune", no_prune, "Exhaustive search (no lower-bound pruning; same results)");
     c->add_flag("--all-images", all_images, "Categorise against every image, not only prototypes");
   }
+  // --device, or cpu when cuda cannot run here; says so on stderr, once.
+  SearchDevice search_device() const {
+    std::string note;
+    const SearchDevice d = usable_search_device(search_device_from_string(device), &note);
+    if (!note.empty() && !device_note_said)
+      std::cerr << "partgrasp: --device cuda: " << note << "\n";
+    device_note_said = true;
+    return d;
+  }
   CategorizeOptions categorize() const {
     CategorizeOptions o;
+    o.device = search_device();
     o.distance = set_distance_from_string(bish_s);
     o.prune = !no_prune;
     o.all_images = all_images;
@@ -70,6 +88,7 @@ struct QueryArgs {
     o.graphcut.lambda = lambda;
     o.graphcut.neighbours = graph_k;
     o.prune = !no_prune;
+    o.device = search_device();
     return o;
   }
 };

@@ -6,6 +6,8 @@
 
 #include <algorithm>
 #include <climits>
+#include <cstring>
+#include <mutex>
 #include <string>
 #include <utility>
 
@@ -111,16 +113,31 @@ __device__ inline int candidate_image(const LaunchArgs& a, int position) {
   return a.candidates != nullptr ? a.candidates[position] : position;
 }
 
-// Pass 1: the bound key of every pair, and each query's least bound key.
+constexpr Key kNoKey = ~Key{0};
+
+// The least key over the 32 lanes of a warp (every lane must take part).
+__device__ inline Key warp_min(Key key) {
+  for (int offset = 16; offset > 0; offset >>= 1) {
+    const Key other = __shfl_down_sync(0xffffffffu, key, offset);
+    key = other < key ? other : key;
+  }
+  return key;
+}
+
+// Pass 1: the bound key of every pair, and each query's least bound key (one atomic per warp).
 __global__ void bound_keys(LaunchArgs a, Key* keys, Key* least) {
   const int position = int(blockIdx.x * blockDim.x + threadIdx.x);
-  const int q = a.query_offset + int(blockIdx.y);
-  if (position >= a.count) return;
-  const int bound = flat::pair_value<true>(a.queries, q, a.bank, candidate_image(a, position),
-                                           a.compat, a.both_directions);
-  const Key key = make_key(bound, position);
-  keys[std::size_t(blockIdx.y) * a.count + position] = key;
-  atomicMin(&least[blockIdx.y], key);
+  const std::size_t k = blockIdx.y;
+  Key key = kNoKey;
+  if (position < a.count) {
+    const int bound =
+        flat::pair_value<true>(a.queries, a.query_offset + int(k), a.bank,
+                               candidate_image(a, position), a.compat, a.both_directions);
+    key = make_key(bound, position);
+    keys[k * a.count + position] = key;
+  }
+  key = warp_min(key);
+  if ((threadIdx.x & 31) == 0 && key != kNoKey) atomicMin(&least[k], key);
 }
 
 // Pass 2: each query's best starts as the true key of its least-bound pair.
@@ -142,19 +159,22 @@ __global__ void seed_best(LaunchArgs a, int queries, const Key* least, Key* best
 __global__ void evaluate(LaunchArgs a, const Key* keys, const Key* least, Key* best,
                          unsigned long long* evaluated) {
   const int position = int(blockIdx.x * blockDim.x + threadIdx.x);
-  if (position >= a.count) return;
   const std::size_t k = blockIdx.y;
-  if (keys != nullptr) {
+  bool run = position < a.count;
+  if (run && keys != nullptr) {
     const Key bound = keys[k * a.count + position];
-    if (bound == least[k]) return;  // the seed, already evaluated
     const Key current = *static_cast<volatile const Key*>(&best[k]);
-    if (bound > current) return;
+    run = bound != least[k] && bound <= current;  // least[k] is the seed, already evaluated
   }
-  const int value =
-      flat::pair_value<false>(a.queries, a.query_offset + int(k), a.bank,
-                              candidate_image(a, position), a.compat, a.both_directions);
-  atomicMin(&best[k], make_key(value, position));
-  atomicAdd(&evaluated[k], 1ull);
+  if (run) {
+    const int value =
+        flat::pair_value<false>(a.queries, a.query_offset + int(k), a.bank,
+                                candidate_image(a, position), a.compat, a.both_directions);
+    atomicMin(&best[k], make_key(value, position));
+  }
+  const unsigned lanes = __ballot_sync(0xffffffffu, run);
+  if ((threadIdx.x & 31) == 0 && lanes != 0)
+    atomicAdd(&evaluated[k], (unsigned long long)__popc(lanes));
 }
 
 __global__ void probe(int* out) {
@@ -229,12 +249,63 @@ CudaDeviceInfo cuda_device_info() {
   return info;
 }
 
+namespace {
+
+// What one call needs on the device, kept between calls (a pool of them, one per concurrent
+// call): its stream, one device buffer for everything it uploads and computes, and the host
+// staging of the upload. One allocation, one copy each way: a call of 40 queries is short, and
+// cudaMalloc and cudaFree (which synchronises) would otherwise take most of its time.
+struct Workspace {
+  Stream stream;
+  DeviceArray<unsigned char> buffer;
+  std::vector<unsigned char> staging;
+
+  unsigned char* reserve(std::size_t bytes) {
+    if (buffer.bytes() < bytes) buffer = DeviceArray<unsigned char>(bytes + bytes / 2);
+    return buffer.get();
+  }
+};
+
+template <typename T>
+T* at(unsigned char* base, std::size_t offset) {
+  return reinterpret_cast<T*>(base + offset);
+}
+
+// Byte offsets of arrays placed one after the other in a buffer, each 256-byte aligned.
+struct Layout {
+  std::size_t size = 0;
+  template <typename T>
+  std::size_t add(std::size_t count) {
+    size = (size + 255) & ~std::size_t{255};
+    const std::size_t offset = size;
+    size += count * sizeof(T);
+    return offset;
+  }
+};
+
+}  // namespace
+
 struct CudaImageBank::Impl {
   int images = 0;
   std::size_t bytes = 0;
   DeviceBank bank;
+  mutable std::mutex pool_mutex;
+  mutable std::vector<std::unique_ptr<Workspace>> pool;
+
   Impl(const FlatSlabBank& flat, cudaStream_t stream)
       : images(flat.images()), bytes(flat.bytes()), bank(flat, stream) {}
+
+  std::unique_ptr<Workspace> take() const {
+    std::lock_guard<std::mutex> lock(pool_mutex);
+    if (pool.empty()) return std::make_unique<Workspace>();
+    std::unique_ptr<Workspace> w = std::move(pool.back());
+    pool.pop_back();
+    return w;
+  }
+  void give(std::unique_ptr<Workspace> w) const {
+    std::lock_guard<std::mutex> lock(pool_mutex);
+    pool.push_back(std::move(w));
+  }
 
   // candidates == null: the whole bank (count = images).
   std::vector<NearestImage> search(std::span<const SlabImage* const> queries,
@@ -299,27 +370,69 @@ std::vector<NearestImage> CudaImageBank::Impl::search(std::span<const SlabImage*
   if (count == 0 || queries.empty()) return out;
 
   PARTGRASP_CUDA_CHECK(cudaSetDevice(0));
-  Stream stream;
-  const cudaStream_t s = stream.get();
-  const DeviceBank device_queries(flat_queries, s);
-  DeviceArray<std::int32_t> device_candidates;
-  if (!whole_bank) {
-    device_candidates = DeviceArray<std::int32_t>(count);
-    PARTGRASP_CUDA_CHECK(cudaMemcpyAsync(device_candidates.get(), candidates,
-                                         count * sizeof(std::int32_t), cudaMemcpyHostToDevice, s));
-  }
-
   const std::size_t per_launch = std::clamp<std::size_t>(
       kMaxKeyBytes / (count * sizeof(Key)), 1, std::min<std::size_t>(65535, queries.size()));
-  DeviceArray<Key> keys(options.prune ? per_launch * count : 0);
-  DeviceArray<Key> least(per_launch), best(per_launch);
-  DeviceArray<unsigned long long> evaluated(per_launch);
-  std::vector<Key> host_best(per_launch);
-  std::vector<unsigned long long> host_evaluated(per_launch);
 
-  LaunchArgs args{device_queries.view(),
+  // One buffer: the uploaded queries and candidates first, then per launch the results (best
+  // keys, then evaluation counts: one copy back), the least bounds and the bound keys.
+  const FlatSlabBank& q = flat_queries;
+  Layout layout;
+  const std::size_t o_slab_begin = layout.add<std::int32_t>(q.slab_begin.size());
+  const std::size_t o_slab_count = layout.add<std::int32_t>(q.slab_count.size());
+  const std::size_t o_length = layout.add<std::int32_t>(q.length.size());
+  const std::size_t o_first = layout.add<std::int16_t>(q.first.size());
+  const std::size_t o_last = layout.add<std::int16_t>(q.last.size());
+  const std::size_t o_run_count = layout.add<std::int16_t>(q.run_count.size());
+  const std::size_t o_run_begin = layout.add<std::uint32_t>(q.run_begin.size());
+  const std::size_t o_hole_begin = layout.add<std::uint32_t>(q.hole_begin.size());
+  const std::size_t o_runs = layout.add<Run>(q.runs.size());
+  const std::size_t o_candidates = layout.add<std::int32_t>(whole_bank ? 0 : count);
+  const std::size_t upload = layout.size;
+  const std::size_t o_result = layout.add<Key>(2 * per_launch);
+  const std::size_t o_least = layout.add<Key>(per_launch);
+  const std::size_t o_keys = layout.add<Key>(options.prune ? per_launch * count : 0);
+
+  std::unique_ptr<Workspace> w = take();
+  const cudaStream_t s = w->stream.get();
+  unsigned char* device = w->reserve(layout.size);
+  w->staging.resize(upload);
+  auto stage = [&](std::size_t offset, const void* data, std::size_t bytes) {
+    if (bytes > 0) std::memcpy(w->staging.data() + offset, data, bytes);
+  };
+  auto stage_array = [&](std::size_t offset, const auto& v) {
+    stage(offset, v.data(), v.size() * sizeof(v[0]));
+  };
+  stage_array(o_slab_begin, q.slab_begin);
+  stage_array(o_slab_count, q.slab_count);
+  stage_array(o_length, q.length);
+  stage_array(o_first, q.first);
+  stage_array(o_last, q.last);
+  stage_array(o_run_count, q.run_count);
+  stage_array(o_run_begin, q.run_begin);
+  stage_array(o_hole_begin, q.hole_begin);
+  stage_array(o_runs, q.runs);
+  if (!whole_bank) stage(o_candidates, candidates, count * sizeof(std::int32_t));
+  PARTGRASP_CUDA_CHECK(
+      cudaMemcpyAsync(device, w->staging.data(), upload, cudaMemcpyHostToDevice, s));
+
+  const flat::BankView query_view{at<std::int32_t>(device, o_slab_begin),
+                                  at<std::int32_t>(device, o_slab_count),
+                                  at<std::int32_t>(device, o_length),
+                                  at<std::int16_t>(device, o_first),
+                                  at<std::int16_t>(device, o_last),
+                                  at<std::int16_t>(device, o_run_count),
+                                  at<std::uint32_t>(device, o_run_begin),
+                                  at<std::uint32_t>(device, o_hole_begin),
+                                  at<Run>(device, o_runs)};
+  Key* best = at<Key>(device, o_result);
+  unsigned long long* evaluated = best + per_launch;
+  Key* least = at<Key>(device, o_least);
+  Key* keys = options.prune ? at<Key>(device, o_keys) : nullptr;
+  std::vector<Key> host_result(2 * per_launch);
+
+  LaunchArgs args{query_view,
                   bank.view(),
-                  whole_bank ? nullptr : device_candidates.get(),
+                  whole_bank ? nullptr : at<std::int32_t>(device, o_candidates),
                   int(count),
                   0,
                   options.bish.dp_compat,
@@ -330,30 +443,27 @@ std::vector<NearestImage> CudaImageBank::Impl::search(std::span<const SlabImage*
     args.query_offset = int(q0);
     const dim3 grid(blocks, unsigned(n));
     if (options.prune) {
-      PARTGRASP_CUDA_CHECK(cudaMemsetAsync(least.get(), 0xff, n * sizeof(Key), s));
-      bound_keys<<<grid, kThreads, 0, s>>>(args, keys.get(), least.get());
+      PARTGRASP_CUDA_CHECK(cudaMemsetAsync(least, 0xff, n * sizeof(Key), s));
+      bound_keys<<<grid, kThreads, 0, s>>>(args, keys, least);
       PARTGRASP_CUDA_CHECK(cudaGetLastError());
-      seed_best<<<unsigned((n + kThreads - 1) / kThreads), kThreads, 0, s>>>(
-          args, int(n), least.get(), best.get(), evaluated.get());
+      seed_best<<<unsigned((n + kThreads - 1) / kThreads), kThreads, 0, s>>>(args, int(n), least,
+                                                                             best, evaluated);
       PARTGRASP_CUDA_CHECK(cudaGetLastError());
     } else {
-      PARTGRASP_CUDA_CHECK(cudaMemsetAsync(best.get(), 0xff, n * sizeof(Key), s));
-      PARTGRASP_CUDA_CHECK(cudaMemsetAsync(evaluated.get(), 0, n * sizeof(Key), s));
+      PARTGRASP_CUDA_CHECK(cudaMemsetAsync(best, 0xff, per_launch * sizeof(Key), s));
+      PARTGRASP_CUDA_CHECK(cudaMemsetAsync(evaluated, 0, per_launch * sizeof(Key), s));
     }
-    evaluate<<<grid, kThreads, 0, s>>>(args, options.prune ? keys.get() : nullptr, least.get(),
-                                       best.get(), evaluated.get());
+    evaluate<<<grid, kThreads, 0, s>>>(args, keys, least, best, evaluated);
     PARTGRASP_CUDA_CHECK(cudaGetLastError());
-    PARTGRASP_CUDA_CHECK(
-        cudaMemcpyAsync(host_best.data(), best.get(), n * sizeof(Key), cudaMemcpyDeviceToHost, s));
-    PARTGRASP_CUDA_CHECK(cudaMemcpyAsync(host_evaluated.data(), evaluated.get(),
-                                         n * sizeof(unsigned long long), cudaMemcpyDeviceToHost,
-                                         s));
+    PARTGRASP_CUDA_CHECK(cudaMemcpyAsync(host_result.data(), best, 2 * per_launch * sizeof(Key),
+                                         cudaMemcpyDeviceToHost, s));
     PARTGRASP_CUDA_CHECK(cudaStreamSynchronize(s));
     for (std::size_t k = 0; k < n; ++k) {
-      out[q0 + k] = {int(host_best[k] & 0xffffffffull), int(host_best[k] >> 32)};
-      if (stats != nullptr) stats->evaluated += std::int64_t(host_evaluated[k]);
+      out[q0 + k] = {int(host_result[k] & 0xffffffffull), int(host_result[k] >> 32)};
+      if (stats != nullptr) stats->evaluated += std::int64_t(host_result[per_launch + k]);
     }
   }
+  give(std::move(w));
   return out;
 }
 

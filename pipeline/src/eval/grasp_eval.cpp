@@ -227,22 +227,24 @@ std::string grasp_eval_json(const GraspEvalOptions& o, const GraspEvalResult& r)
   }
   nlohmann::json tasks = nlohmann::json::array();
   for (const GraspTask& t : o.tasks) tasks.push_back(t.category + ":" + t.part);
-  const nlohmann::json j = {{"partgrasp_version", std::string(version())},
-                            {"command", "eval grasps"},
-                            {"parameters",
-                             {{"tasks", tasks},
-                              {"scenes_per_task", o.scenes_per_task},
-                              {"completeness", o.completeness},
-                              {"viewpoint_filter", o.viewpoint_filter},
-                              {"seed", o.seed},
-                              {"train_per_category", o.train_per_category},
-                              {"params", o.params},
-                              {"part_vote_weight", o.pipeline.part_vote_weight},
-                              {"executor", o.physics ? "mujoco" : "paper"}}},
-                            {"trials", trials},
-                            {"summary", summary},
-                            {"stage_medians_s", stage_medians(all)},
-                            {"times_s", {{"dataset", r.dataset_s}, {"total", r.seconds}}}};
+  const nlohmann::json j = {
+      {"partgrasp_version", std::string(version())},
+      {"command", "eval grasps"},
+      {"parameters",
+       {{"tasks", tasks},
+        {"scenes_per_task", o.scenes_per_task},
+        {"completeness", o.completeness},
+        {"viewpoint_filter", o.viewpoint_filter},
+        {"seed", o.seed},
+        {"train_per_category", o.train_per_category},
+        {"params", o.params},
+        {"part_vote_weight", o.pipeline.part_vote_weight},
+        {"search_device", std::string(to_string(o.pipeline.categorize.device))},
+        {"executor", o.physics ? "mujoco" : "paper"}}},
+      {"trials", trials},
+      {"summary", summary},
+      {"stage_medians_s", stage_medians(all)},
+      {"times_s", {{"dataset", r.dataset_s}, {"total", r.seconds}}}};
   return j.dump(2) + "\n";
 }
 

@@ -115,7 +115,8 @@ std::string recognition_eval_json(const RecognitionEvalOptions& o, const Recogni
                                         {"graphcut_lambda", o.segment.graphcut.lambda},
                                         {"graphcut_neighbours", o.segment.graphcut.neighbours},
                                         {"all_images", o.categorize.all_images},
-                                        {"backend", o.backend}});
+                                        {"backend", o.backend},
+                                        {"search_device", to_string(o.categorize.device)}});
   j["categorization_accuracy"] = r.categorization_accuracy;
   j["segmentation_accuracy"] = r.segmentation_accuracy;
   j["segmentation_accuracy_mean_per_cloud"] = r.segmentation_accuracy_mean;

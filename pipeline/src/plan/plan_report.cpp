@@ -250,6 +250,7 @@ std::string pipeline_result_json(const PipelineResult& r, const PipelineOptions&
         {"viewpoint_filter", o.perception.viewpoint_filter},
         {"known_category", o.known_category},
         {"part_vote_weight", o.part_vote_weight},
+        {"search_device", std::string(to_string(o.categorize.device))},
         {"robot", o.robot},
         {"backend", o.backend}}},
       {"map_surfels", r.perception.map.cloud.size()},

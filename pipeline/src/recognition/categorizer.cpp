@@ -50,11 +50,14 @@ Categorization categorize(const PartDataset& ds, const TestViews& test,
   if (categories == 0) throw InvalidInput("categorize: the dataset has no categories");
   if (test.slabs.empty()) throw InvalidInput("categorize: no test views");
 
+  std::vector<std::vector<std::int32_t>> bank_ids(categories);
   std::vector<std::vector<const SlabImage*>> banks(categories);
   for (int c = 0; c < categories; ++c) {
     // A category without prototypes is searched whole (as the reference does).
-    banks[c] = options.all_images || ds.categories[c].prototypes.empty() ? ds.category_bank(c)
-                                                                         : ds.prototype_bank(c);
+    bank_ids[c] = options.all_images || ds.categories[c].prototypes.empty()
+                      ? ds.category_image_ids(c)
+                      : ds.prototype_image_ids(c);
+    banks[c] = ds.bank(bank_ids[c]);
   }
   SearchOptions search;
   search.bish = ds.params.bish_options();
@@ -64,11 +67,27 @@ Categorization categorize(const PartDataset& ds, const TestViews& test,
   const int views = int(test.slabs.size());
   std::vector<std::int64_t> nearest(std::size_t(categories) * views, 0);
   std::vector<SearchStats> stats(std::size_t(categories) * views);
-  tbb::parallel_for(0, categories * views, [&](int cv) {
-    const int c = cv / views, k = cv % views;
-    // An empty bank gives INT_MAX (image_search.hpp), so such a category never wins.
-    nearest[cv] = nearest_image(test.slabs[k], banks[c], search, &stats[cv]).value;
-  });
+  if (options.device == SearchDevice::cuda) {
+    // Every view against one category's bank per call; the same values as the CPU search.
+    const CudaImageBank& gpu = gpu_images(ds);
+    std::vector<const SlabImage*> queries;
+    for (const SlabImage& view : test.slabs) queries.push_back(&view);
+    for (int c = 0; c < categories; ++c) {
+      std::vector<NearestImage> hits;
+      try {
+        hits = gpu.nearest(queries, bank_ids[c], search, &stats[std::size_t(c) * views]);
+      } catch (const CudaUnavailable& e) {
+        throw Unavailable(std::string("categorize: ") + e.what());
+      }
+      for (int k = 0; k < views; ++k) nearest[std::size_t(c) * views + k] = hits[k].value;
+    }
+  } else {
+    tbb::parallel_for(0, categories * views, [&](int cv) {
+      const int c = cv / views, k = cv % views;
+      // An empty bank gives INT_MAX (image_search.hpp), so such a category never wins.
+      nearest[cv] = nearest_image(test.slabs[k], banks[c], search, &stats[cv]).value;
+    });
+  }
 
   Categorization out;
   out.scores.assign(categories, 0);

@@ -79,7 +79,8 @@ std::string query_report_json(const PartDataset& ds, const QueryRun& run, const 
     j["pairs_evaluated"] = run.categorization->pairs_evaluated;
     j["pairs_considered"] = run.categorization->pairs_considered;
   }
-  j["options"] = {{"bish_s", std::string(to_string(options.categorize.distance))}};
+  j["options"] = {{"bish_s", std::string(to_string(options.categorize.distance))},
+                  {"search_device", std::string(to_string(options.categorize.device))}};
   if (run.segmented) {
     const Segmentation& seg = run.segmentation;
     j["labels"] = cat.labels;

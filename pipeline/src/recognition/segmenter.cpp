@@ -98,11 +98,26 @@ Segmentation segment(const PartDataset& ds, int category, const SurfelCloud& clo
   search.bish = ds.params.bish_options();
   search.prune = options.prune;
   search.parallel = false;
-  tbb::parallel_for(0, views, [&](int k) {
-    const NearestImage hit = nearest_image(test.slabs[k], bank, search);
-    out.matched_images[k] = ids[hit.index];
-    out.matched_values[k] = hit.value;
-  });
+  if (options.device == SearchDevice::cuda) {
+    std::vector<const SlabImage*> queries;
+    for (const SlabImage& view : test.slabs) queries.push_back(&view);
+    std::vector<NearestImage> hits;
+    try {
+      hits = gpu_images(ds).nearest(queries, ids, search);
+    } catch (const CudaUnavailable& e) {
+      throw Unavailable(std::string("segment: ") + e.what());
+    }
+    for (int k = 0; k < views; ++k) {
+      out.matched_images[k] = ids[hits[k].index];
+      out.matched_values[k] = hits[k].value;
+    }
+  } else {
+    tbb::parallel_for(0, views, [&](int k) {
+      const NearestImage hit = nearest_image(test.slabs[k], bank, search);
+      out.matched_images[k] = ids[hit.index];
+      out.matched_values[k] = hit.value;
+    });
+  }
   out.match_s = seconds_since(t0);
 
   // Steps 2-3: transfer and back-project, per view in parallel; votes summed in view order so

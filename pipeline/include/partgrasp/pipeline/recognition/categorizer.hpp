@@ -9,6 +9,7 @@
 
 #include "partgrasp/kernels/image_search.hpp"
 #include "partgrasp/pipeline/recognition/part_dataset.hpp"
+#include "partgrasp/pipeline/recognition/search_device.hpp"
 #include "partgrasp/pipeline/recognition/test_views.hpp"
 
 namespace partgrasp {
@@ -26,6 +27,9 @@ struct CategorizeOptions {
   SetDistance distance = SetDistance::oneway;
   bool all_images = false;  // compare against every image of a category, not its prototypes
   bool prune = true;        // exact lower-bound pruning (spec §8.2); false = exhaustive
+  // Where the one-way searches run; the same scores either way. The reverse sum of `symmetric`
+  // stays on the CPU.
+  SearchDevice device = SearchDevice::cpu;
 };
 
 struct Categorization {
@@ -35,6 +39,8 @@ struct Categorization {
   double seconds = 0;
 };
 
+// Throws InvalidInput for a dataset without categories or no test views, Unavailable for
+// SearchDevice::cuda where the GPU path cannot run (usable_search_device() falls back).
 Categorization categorize(const PartDataset& dataset, const TestViews& test,
                           const CategorizeOptions& options = {});
 

@@ -7,6 +7,8 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <memory>
+#include <mutex>
 #include <span>
 #include <string>
 #include <vector>
@@ -17,6 +19,41 @@
 #include "partgrasp/pipeline/recognition/bish_pa_params.hpp"
 
 namespace partgrasp {
+
+class CudaImageBank;  // kernels/cuda_search.hpp
+
+// The dataset's images on the GPU, uploaded by the first search with SearchDevice::cuda
+// (search_device.hpp) and kept for the next. A copied or moved-to dataset starts without one, so
+// the upload always matches the images it is searched with.
+class GpuImageCache {
+ public:
+  GpuImageCache() = default;
+  GpuImageCache(const GpuImageCache&) {}
+  GpuImageCache(GpuImageCache&&) noexcept {}
+  GpuImageCache& operator=(const GpuImageCache&) {
+    reset();
+    return *this;
+  }
+  GpuImageCache& operator=(GpuImageCache&&) noexcept {
+    reset();
+    return *this;
+  }
+  // The cached bank, made by `make` under a lock the first time.
+  std::shared_ptr<const CudaImageBank> get(
+      const std::function<std::shared_ptr<const CudaImageBank>()>& make) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!bank_) bank_ = make();
+    return bank_;
+  }
+  void reset() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    bank_.reset();
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  mutable std::shared_ptr<const CudaImageBank> bank_;
+};
 
 // One rendered view of a dataset cloud.
 struct DatasetImage {
@@ -58,6 +95,8 @@ struct PartDataset {
   std::vector<std::int32_t> prototype_image_ids(int category) const;
   // Pointers to the slabs of the given images, in order (for callers that keep the ids too).
   std::vector<const SlabImage*> bank(std::span<const std::int32_t> image_ids) const;
+
+  GpuImageCache gpu;  // `images` on the GPU once a search has run there
 };
 
 // One labelled training cloud; labels index `label_names`.

@@ -11,6 +11,7 @@
 #include "partgrasp/kernels/label_transfer.hpp"
 #include "partgrasp/pipeline/recognition/label_optimization.hpp"
 #include "partgrasp/pipeline/recognition/part_dataset.hpp"
+#include "partgrasp/pipeline/recognition/search_device.hpp"
 #include "partgrasp/pipeline/recognition/test_views.hpp"
 
 namespace partgrasp {
@@ -37,6 +38,7 @@ struct SegmentOptions {
   // favours the task's part l* (PipelineOptions::part_vote_weight).
   int favoured_label = -1;
   double favoured_weight = 1.0;
+  SearchDevice device = SearchDevice::cpu;  // where step 1's searches run; the same matches
 };
 
 struct Segmentation {
@@ -55,7 +57,8 @@ void apply_segmentation(SurfelCloud& cloud, const Segmentation& segmentation,
                         const DatasetCategory& category);
 
 // Throws InvalidInput for a category index out of range, a favoured label out of the category's
-// labels or a favoured weight that is not finite and > 0; NoSolution when no point gets a vote.
+// labels or a favoured weight that is not finite and > 0; NoSolution when no point gets a vote;
+// Unavailable for SearchDevice::cuda where the GPU path cannot run.
 Segmentation segment(const PartDataset& dataset, int category, const SurfelCloud& cloud,
                      const TestViews& test, const SegmentOptions& options = {});
 

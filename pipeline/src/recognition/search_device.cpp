@@ -1,0 +1,42 @@
+#include "partgrasp/pipeline/recognition/search_device.hpp"
+
+#include <memory>
+
+#include "partgrasp/engine/error.hpp"
+
+namespace partgrasp {
+
+std::string_view to_string(SearchDevice device) {
+  return device == SearchDevice::cuda ? "cuda" : "cpu";
+}
+
+SearchDevice search_device_from_string(std::string_view name) {
+  if (name == "cpu") return SearchDevice::cpu;
+  if (name == "cuda") return SearchDevice::cuda;
+  throw InvalidInput("unknown search device '" + std::string(name) + "' (expected cpu or cuda)");
+}
+
+const CudaImageBank& gpu_images(const PartDataset& dataset) {
+  const std::shared_ptr<const CudaImageBank> bank = dataset.gpu.get([&] {
+    std::vector<const SlabImage*> images;
+    images.reserve(dataset.images.size());
+    for (const DatasetImage& image : dataset.images) images.push_back(&image.slabs);
+    try {
+      return std::make_shared<const CudaImageBank>(images);
+    } catch (const CudaUnavailable& e) {
+      throw Unavailable(e.what());
+    }
+  });
+  // The cache outlives this reference: the dataset keeps the bank until it is copied over.
+  return *bank;
+}
+
+SearchDevice usable_search_device(SearchDevice requested, std::string* note) {
+  if (requested != SearchDevice::cuda) return requested;
+  const CudaDeviceInfo info = cuda_device_info();
+  if (info.available) return SearchDevice::cuda;
+  if (note != nullptr) *note = "cuda unavailable (" + info.reason + "); searching on the CPU";
+  return SearchDevice::cpu;
+}
+
+}  // namespace partgrasp

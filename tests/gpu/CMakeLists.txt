@@ -1,0 +1,96 @@
+# The GPU check (issue 12, scripts/gpu-check.sh): a standalone build of what runs on the GPU, for
+# a machine that has CUDA and a GPU but none of partgrasp's other dependencies (no PCL, Embree,
+# OctoMap...). It compiles, from the same sources as the main build:
+#   - the kernels library with the CUDA search (all of kernels/),
+#   - the projection part of the engine (the CPU splatter and the EGL backend),
+# and the tests and the benchmark that need a GPU:
+#   - kernels_cuda_search_test, kernels_flat_bank_test (tests/kernels),
+#   - gpu_psb_search_test: CUDA = CPU search on PSB images (a bank exported by the main build),
+#   - engine_projector_egl_test (tests/engine): EGL device platform against the CPU splatter,
+#   - gpu_bench: the issue's speed ratios, as a table and JSON.
+# Dependencies: TBB, Eigen 3.4, EGL + OpenGL headers and glvnd, GoogleTest's source
+# (-DGTEST_SOURCE_DIR), CUDA. gpu-check.sh brings Debian's packages of the first four along.
+cmake_minimum_required(VERSION 3.24)
+project(partgrasp_gpu_check LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+get_filename_component(ROOT ${CMAKE_CURRENT_SOURCE_DIR}/../.. ABSOLUTE)
+
+set(GTEST_SOURCE_DIR /usr/src/googletest CACHE PATH "GoogleTest's source tree")
+option(GPU_CHECK_CUDA "Build the CUDA search" ON)
+
+find_package(TBB REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
+set(INSTALL_GTEST OFF CACHE BOOL "" FORCE)
+set(BUILD_GMOCK OFF CACHE BOOL "" FORCE)
+add_subdirectory(${GTEST_SOURCE_DIR} googletest EXCLUDE_FROM_ALL)
+
+add_library(gpu_check_flags INTERFACE)
+target_compile_options(gpu_check_flags INTERFACE $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra>)
+
+file(GLOB kernel_sources ${ROOT}/kernels/src/*.cpp)
+if(GPU_CHECK_CUDA)
+  if(NOT DEFINED CMAKE_CUDA_ARCHITECTURES)
+    set(CMAKE_CUDA_ARCHITECTURES 80-real 90)
+  endif()
+  enable_language(CUDA)
+  find_package(CUDAToolkit REQUIRED)
+  set(CMAKE_CUDA_STANDARD 20)
+  if(NOT CMAKE_CUDA20_STANDARD_COMPILE_OPTION)  # CMake < 3.26 knows no nvcc flag for it
+    set(CMAKE_CUDA20_STANDARD_COMPILE_OPTION "-std=c++20")
+    set(CMAKE_CUDA20_EXTENSION_COMPILE_OPTION "-std=c++20")
+  endif()
+  list(FILTER kernel_sources EXCLUDE REGEX "cuda_search_off\\.cpp$")
+  list(APPEND kernel_sources ${ROOT}/kernels/src/cuda_search.cu)
+endif()
+add_library(partgrasp_kernels STATIC ${kernel_sources})
+target_include_directories(partgrasp_kernels PUBLIC ${ROOT}/kernels/include)
+target_link_libraries(partgrasp_kernels PUBLIC TBB::tbb PRIVATE gpu_check_flags)
+if(GPU_CHECK_CUDA)
+  set_target_properties(partgrasp_kernels PROPERTIES CUDA_RUNTIME_LIBRARY Static)
+  target_link_libraries(partgrasp_kernels PRIVATE CUDA::cudart_static)
+  target_compile_definitions(partgrasp_kernels PUBLIC PARTGRASP_HAVE_CUDA=1)
+endif()
+
+set(engine_names camera error image_batch projector projector_cpu projector_egl egl_context
+    surfel_cloud threads view_set)
+set(engine_sources ${CMAKE_CURRENT_SOURCE_DIR}/embree_absent.cpp)
+foreach(name IN LISTS engine_names)
+  list(APPEND engine_sources ${ROOT}/engine/src/${name}.cpp)
+endforeach()
+add_library(partgrasp_projection STATIC ${engine_sources})
+target_include_directories(partgrasp_projection PUBLIC ${ROOT}/engine/include
+  PRIVATE ${ROOT}/engine/src)
+target_link_libraries(partgrasp_projection PUBLIC partgrasp_kernels Eigen3::Eigen TBB::tbb
+  PRIVATE OpenGL::EGL OpenGL::OpenGL gpu_check_flags)
+target_compile_definitions(partgrasp_projection PRIVATE PARTGRASP_HAVE_EGL=1
+  PARTGRASP_VERSION="gpu-check")
+set_source_files_properties(${ROOT}/engine/src/projector_cpu.cpp PROPERTIES
+  COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
+
+add_library(gpu_check_support STATIC ${ROOT}/tests/support/test_support.cpp)
+target_include_directories(gpu_check_support PUBLIC ${ROOT}/tests/support)
+target_link_libraries(gpu_check_support PUBLIC partgrasp_projection GTest::gtest)
+target_compile_definitions(gpu_check_support PRIVATE
+  PARTGRASP_SHARED_DIR="${ROOT}/../shared" PARTGRASP_TEST_DATA_DIR="${ROOT}/tests/data")
+
+function(gpu_check_test name source)
+  add_executable(${name} ${source} ${ARGN})
+  target_link_libraries(${name} PRIVATE gpu_check_support GTest::gtest_main gpu_check_flags)
+endfunction()
+gpu_check_test(kernels_cuda_search_test ${ROOT}/tests/kernels/cuda_search_test.cpp)
+gpu_check_test(kernels_flat_bank_test ${ROOT}/tests/kernels/flat_bank_test.cpp)
+gpu_check_test(gpu_psb_search_test ${CMAKE_CURRENT_SOURCE_DIR}/psb_search_test.cpp)
+gpu_check_test(engine_projector_egl_test ${ROOT}/tests/engine/projector_egl_test.cpp)
+target_include_directories(kernels_cuda_search_test PRIVATE ${ROOT}/tests/kernels)
+target_include_directories(kernels_flat_bank_test PRIVATE ${ROOT}/tests/kernels)
+target_include_directories(gpu_psb_search_test PRIVATE ${ROOT}/tests/kernels)
+
+add_executable(gpu_bench ${CMAKE_CURRENT_SOURCE_DIR}/gpu_bench.cpp)
+target_include_directories(gpu_bench PRIVATE ${ROOT}/tests/kernels ${ROOT}/tests/support)
+target_link_libraries(gpu_bench PRIVATE partgrasp_projection gpu_check_flags)

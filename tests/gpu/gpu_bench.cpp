@@ -1,0 +1,175 @@
+// The GPU check's benchmark (issue 12): the pairs/s of the CUDA nearest-image search against the
+// CPU search, and the time of projecting 40 views at 256² of 50 k surfels with the EGL backend
+// against the CPU splatter. The CPU side runs on --threads threads (default 2, the build
+// machines' count) so that the ratios compare against the 2-core CPU path.
+//
+//   gpu_bench [--psb-bank FILE] [--threads N] [--json FILE]
+//
+// Prints a Markdown table; --json writes the figures. A side that cannot run here (no GPU, no
+// EGL) is reported with its reason and left out of the ratios.
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "flat_bank_file.hpp"
+#include "partgrasp/engine/egl_info.hpp"
+#include "partgrasp/engine/error.hpp"
+#include "partgrasp/engine/projector.hpp"
+#include "partgrasp/engine/threads.hpp"
+#include "partgrasp/engine/view_set.hpp"
+#include "partgrasp/kernels/cuda_search.hpp"
+#include "partgrasp/kernels/image_search.hpp"
+#include "slab_fixtures.hpp"
+#include "test_support.hpp"
+
+namespace pg = partgrasp;
+
+namespace {
+
+double seconds_of(const auto& f) {
+  const auto t0 = std::chrono::steady_clock::now();
+  f();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// The median of `runs` timings after one warm-up run.
+double median_seconds(int runs, const auto& f) {
+  f();
+  std::vector<double> t;
+  for (int k = 0; k < runs; ++k) t.push_back(seconds_of(f));
+  std::sort(t.begin(), t.end());
+  return t[t.size() / 2];
+}
+
+std::string json_string(const std::string& s) {
+  std::string out = "\"";
+  for (const char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
+    if (c == '\n') {
+      out += "\\n";
+      continue;
+    }
+    out += c;
+  }
+  return out + "\"";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string psb_bank, json_path;
+  int threads = 2;
+  for (int k = 1; k < argc; ++k) {
+    const std::string a = argv[k];
+    if (a == "--psb-bank" && k + 1 < argc)
+      psb_bank = argv[++k];
+    else if (a == "--threads" && k + 1 < argc)
+      threads = std::stoi(argv[++k]);
+    else if (a == "--json" && k + 1 < argc)
+      json_path = argv[++k];
+    else {
+      std::cerr << "usage: gpu_bench [--psb-bank FILE] [--threads N] [--json FILE]\n";
+      return 2;
+    }
+  }
+  pg::set_thread_count(threads);
+
+  // ---- search: a bank (PSB images when given, else silhouette-like masks) and 40 queries ----
+  std::vector<pg::SlabImage> images;
+  std::string bank_name;
+  if (!psb_bank.empty()) {
+    images = pg::test::slab_images_of(pg::test::load_flat_bank(psb_bank));
+    bank_name = "PSB (" + psb_bank + ")";
+  } else {
+    std::mt19937_64 rng(7);
+    for (int k = 0; k < 4000; ++k) images.push_back(pg::test::random_mask_slab_image(rng, 128, 12));
+    bank_name = "random silhouettes";
+  }
+  // Queries: every 40th image taken out; the bank: the rest.
+  std::vector<const pg::SlabImage*> queries, bank;
+  for (std::size_t i = 0; i < images.size(); ++i)
+    (i % 40 == 7 && queries.size() < 40 ? queries : bank).push_back(&images[i]);
+  const double pairs = double(queries.size()) * double(bank.size());
+
+  pg::SearchOptions options;
+  options.bish = {false, true};  // clean DP, both directions: the default of the main build
+  options.parallel = false;      // parallel over queries, as categorisation and segmentation do
+  std::vector<pg::NearestImage> cpu(queries.size());
+  const double cpu_s = median_seconds(3, [&] {
+    tbb::parallel_for(std::size_t{0}, queries.size(), [&](std::size_t q) {
+      cpu[q] = pg::nearest_image(*queries[q], bank, options);
+    });
+  });
+
+  const pg::CudaDeviceInfo info = pg::cuda_device_info();
+  double gpu_s = 0, upload_s = 0;
+  bool same = false;
+  if (info.available) {
+    std::unique_ptr<pg::CudaImageBank> device_bank;
+    upload_s = seconds_of([&] { device_bank = std::make_unique<pg::CudaImageBank>(bank); });
+    std::vector<pg::NearestImage> gpu;
+    gpu_s = median_seconds(5, [&] { gpu = device_bank->nearest(queries, options); });
+    same = true;
+    for (std::size_t q = 0; q < queries.size(); ++q)
+      same = same && gpu[q].index == cpu[q].index && gpu[q].value == cpu[q].value;
+  }
+
+  // ---- projection: 40 views at 256² of a 50 k-surfel sphere ----
+  const pg::SurfelCloud cloud =
+      pg::test::sphere_cloud(50000, 0.5f, 3.f * 0.5f / std::sqrt(50000.f));
+  const pg::Intrinsics K = pg::Intrinsics::square(256);
+  const std::vector<pg::Camera> views =
+      pg::make_views("grid", K, pg::frame_cloud(cloud, K, pg::CentreMode::paper));
+  pg::ImageBatch batch;
+  const auto cpu_projector = pg::make_projector("cpu");
+  const double splat_s =
+      median_seconds(5, [&] { cpu_projector->project_into(cloud, views, {}, batch); });
+  double egl_s = 0;
+  std::string egl_note;
+  try {
+    const pg::EglRendererInfo r = pg::egl_renderer_info();
+    egl_note = r.platform + " platform, " + r.gl_renderer;
+    const auto egl = pg::make_projector("egl");
+    pg::ImageBatch egl_batch;
+    egl_s = median_seconds(5, [&] { egl->project_into(cloud, views, {}, egl_batch); });
+  } catch (const pg::Unavailable& e) {
+    egl_note = std::string("unavailable: ") + e.what();
+  }
+
+  const std::string device = info.available ? info.name : "none (" + info.reason + ")";
+  std::printf("## GPU check benchmark\n\nGPU: %s; CPU side on %d threads.\n\n", device.c_str(),
+              threads);
+  std::printf("| what | CPU | GPU | ratio |\n|---|---|---|---|\n");
+  std::printf("| BiSH search, %zu queries x %zu %s images: pairs/s | %.3g | %s | %s |\n",
+              queries.size(), bank.size(), bank_name.c_str(), pairs / cpu_s,
+              info.available ? std::to_string(pairs / gpu_s).c_str() : "-",
+              info.available ? (std::to_string(cpu_s / gpu_s) + "x").c_str() : "-");
+  std::printf("| project %zu views 256^2, 50 k surfels: ms | %.2f | %s | %s |\n", views.size(),
+              1e3 * splat_s, egl_s > 0 ? std::to_string(1e3 * egl_s).c_str() : "-",
+              egl_s > 0 ? (std::to_string(splat_s / egl_s) + "x").c_str() : "-");
+  std::printf("\nCUDA answers equal the CPU's on every query: %s. Bank upload %.3f s. EGL: %s\n",
+              info.available ? (same ? "yes" : "NO") : "not run", upload_s, egl_note.c_str());
+
+  if (!json_path.empty()) {
+    std::ofstream out(json_path);
+    out << "{\"device\": " << json_string(device) << ", \"cpu_threads\": " << threads
+        << ", \"search\": {\"bank\": " << json_string(bank_name)
+        << ", \"queries\": " << queries.size() << ", \"bank_images\": " << bank.size()
+        << ", \"cpu_pairs_per_s\": " << pairs / cpu_s
+        << ", \"gpu_pairs_per_s\": " << (info.available ? pairs / gpu_s : 0)
+        << ", \"gpu_upload_s\": " << upload_s << ", \"same_answers\": " << (same ? "true" : "false")
+        << "}, \"projection\": {\"views\": " << views.size()
+        << ", \"surfels\": 50000, \"cpu_ms\": " << 1e3 * splat_s << ", \"egl_ms\": " << 1e3 * egl_s
+        << ", \"egl\": " << json_string(egl_note) << "}}\n";
+  }
+  return info.available && !same ? 1 : 0;
+}

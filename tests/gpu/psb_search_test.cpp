@@ -1,0 +1,67 @@
+// On the GPU machine: the CUDA search equals the CPU search on real images, the slab images of
+// a PSB dataset that the main build exported (export_psb_bank.cpp; scripts/gpu-check.sh names
+// the file in PARTGRASP_GPU_PSB_BANK). Skips, saying so, without the file or without a GPU.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <vector>
+
+#include "flat_bank_file.hpp"
+#include "partgrasp/kernels/cuda_search.hpp"
+#include "partgrasp/kernels/flat_bank.hpp"
+#include "partgrasp/kernels/image_search.hpp"
+
+namespace partgrasp {
+namespace {
+
+TEST(GpuPsbSearch, CudaEqualsCpuOnPsbImages) {
+  const char* path = std::getenv("PARTGRASP_GPU_PSB_BANK");
+  if (path == nullptr || !std::filesystem::exists(path))
+    GTEST_SKIP() << "PARTGRASP_GPU_PSB_BANK names no file: PSB GPU test skipped";
+  const CudaDeviceInfo info = cuda_device_info();
+  if (!info.available) GTEST_SKIP() << "no GPU: " << info.reason;
+
+  const FlatSlabBank flat = test::load_flat_bank(path);
+  const std::vector<SlabImage> images = test::slab_images_of(flat);
+  ASSERT_GT(images.size(), 1000u);
+  // The round trip is exact, as far as BiSH reads the images.
+  const FlatSlabBank again = make_flat_bank([&] {
+    std::vector<const SlabImage*> p;
+    for (const SlabImage& s : images) p.push_back(&s);
+    return p;
+  }());
+  ASSERT_EQ(again.runs, flat.runs);
+  ASSERT_EQ(again.slab_count, flat.slab_count);
+
+  // Every 10th image is a query, matched against all the others (its own cloud's other views
+  // among them, as in a leave-one-out run).
+  std::vector<const SlabImage*> queries, bank;
+  for (std::size_t i = 0; i < images.size(); ++i)
+    (i % 10 == 3 ? queries : bank).push_back(&images[i]);
+  const CudaImageBank device_bank(bank);
+  std::int64_t pairs = 0;
+  for (const bool compat : {true, false})
+    for (const bool prune : {true, false}) {
+      SearchOptions options;
+      options.bish = {compat, true};
+      options.prune = prune;
+      SearchStats stats;
+      const std::vector<NearestImage> gpu = device_bank.nearest(queries, options, &stats);
+      int differ = 0;
+      for (std::size_t q = 0; q < queries.size(); ++q) {
+        const NearestImage cpu = nearest_image(*queries[q], bank, options);
+        differ += gpu[q].index != cpu.index || gpu[q].value != cpu.value;
+        EXPECT_EQ(gpu[q].index, cpu.index) << "query " << q << " compat " << compat;
+        EXPECT_EQ(gpu[q].value, cpu.value) << "query " << q << " compat " << compat;
+      }
+      pairs += stats.candidates;
+      std::cout << "[ psb ] compat " << compat << " prune " << prune << ": " << queries.size()
+                << " queries x " << bank.size() << " images, " << stats.evaluated
+                << " pairs evaluated, " << differ << " answers differ\n";
+    }
+  EXPECT_GE(pairs, 10000);
+}
+
+}  // namespace
+}  // namespace partgrasp
