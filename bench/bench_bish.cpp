@@ -14,6 +14,7 @@
 
 #include "partgrasp/engine/psb.hpp"
 #include "partgrasp/engine/threads.hpp"
+#include "partgrasp/kernels/cuda_search.hpp"
 #include "partgrasp/kernels/image_search.hpp"
 #include "partgrasp/kernels/row_distance.hpp"
 #include "partgrasp/pipeline/recognition/builtin_dataset.hpp"
@@ -143,6 +144,32 @@ void BM_NearestImage(benchmark::State& state) {
                  (o.parallel ? " parallel" : " sequential"));
 }
 BENCHMARK(BM_NearestImage)->ArgsProduct({{0, 1}, {0, 1}})->Unit(benchmark::kMillisecond);
+
+void BM_NearestImageCuda(benchmark::State& state) {
+  // The 40 views of one test cloud against the whole dataset bank on the GPU in one call (the
+  // bank uploaded once, outside the loop); items = bank pairs per second. Skips without a GPU.
+  const CudaDeviceInfo info = cuda_device_info();
+  if (!info.available) {
+    state.SkipWithError(("no GPU: " + info.reason).c_str());
+    return;
+  }
+  const Fixture& f = fixture();
+  std::vector<const SlabImage*> bank;
+  for (const DatasetImage& im : f.dataset.images) bank.push_back(&im.slabs);
+  const CudaImageBank device_bank(bank);
+  SearchOptions o;
+  o.bish = f.dataset.params.bish_options();
+  o.prune = state.range(0) != 0;
+  std::vector<const SlabImage*> queries;
+  for (const SlabImage& s : f.views[0].slabs) queries.push_back(&s);
+  SearchStats stats;
+  for (auto _ : state) benchmark::DoNotOptimize(device_bank.nearest(queries, o, &stats));
+  state.SetItemsProcessed(state.iterations() * std::int64_t(bank.size() * queries.size()));
+  state.counters["evaluated_fraction"] =
+      double(stats.evaluated) / double(std::max<std::int64_t>(1, stats.candidates));
+  state.SetLabel(std::string(source()) + " " + info.name + (o.prune ? " pruned" : " exhaustive"));
+}
+BENCHMARK(BM_NearestImageCuda)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 void BM_MakeSlabImage(benchmark::State& state) {
   const Fixture& f = fixture();

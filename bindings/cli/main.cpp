@@ -22,6 +22,7 @@
 #include "partgrasp/engine/stopwatch.hpp"
 #include "partgrasp/engine/threads.hpp"
 #include "partgrasp/engine/view_set.hpp"
+#include "partgrasp/kernels/cuda_search.hpp"
 #include "partgrasp/pipeline/version.hpp"
 #include "perception_commands.hpp"
 #include "plan_commands.hpp"
@@ -152,6 +153,13 @@ int run_backends() {
       std::cout << name << ": unavailable (" << e.what() << ")\n";
     }
   }
+  // The search device (--device cuda): the BiSH search on an NVIDIA GPU.
+  const CudaDeviceInfo cuda = cuda_device_info();
+  if (cuda.available)
+    std::cout << "cuda: available (" << cuda.name << ", sm_" << cuda.compute_major
+              << cuda.compute_minor << ", " << (cuda.memory_bytes >> 20) << " MiB)\n";
+  else
+    std::cout << "cuda: unavailable (" << cuda.reason << ")\n";
   return kOk;
 }
 
@@ -196,7 +204,8 @@ int main(int argc, char** argv) {
   render->add_flag("--label-colors", ra.label_colors,
                    "Cloud colours encode part labels (one colour per part)");
 
-  app.add_subcommand("backends", "List the projection backends and whether each runs here");
+  app.add_subcommand(
+      "backends", "List the projection backends and the CUDA search device, and whether each runs here");
   cli::RecognitionCommands recognition;
   recognition.add_to(app);
   cli::SynthCommands synth;

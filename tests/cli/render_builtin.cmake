@@ -30,3 +30,18 @@ foreach(backend IN LISTS BACKENDS)
     endif()
   endforeach()
 endforeach()
+
+# `partgrasp backends` names every built backend with its state, and the CUDA search device:
+# available with the GPU's name, or unavailable with the reason.
+execute_process(COMMAND ${EXE} backends RESULT_VARIABLE rc OUTPUT_VARIABLE stdout ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "backends: exit code ${rc}: ${err}")
+endif()
+foreach(backend IN LISTS BACKENDS)
+  if(NOT stdout MATCHES "(^|\n)${backend}: available\n")
+    message(FATAL_ERROR "backends: '${backend}' is built but not listed as available:\n${stdout}")
+  endif()
+endforeach()
+if(NOT stdout MATCHES "(^|\n)cuda: (available \\(.+, sm_[0-9]+, [0-9]+ MiB\\)|unavailable \\(.+\\))\n")
+  message(FATAL_ERROR "backends: no cuda line with a device or a reason:\n${stdout}")
+endif()

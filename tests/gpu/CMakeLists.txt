@@ -93,4 +93,4 @@ target_include_directories(gpu_psb_search_test PRIVATE ${ROOT}/tests/kernels)
 
 add_executable(gpu_bench ${CMAKE_CURRENT_SOURCE_DIR}/gpu_bench.cpp)
 target_include_directories(gpu_bench PRIVATE ${ROOT}/tests/kernels ${ROOT}/tests/support)
-target_link_libraries(gpu_bench PRIVATE partgrasp_projection gpu_check_flags)
+target_link_libraries(gpu_bench PRIVATE gpu_check_support gpu_check_flags)
