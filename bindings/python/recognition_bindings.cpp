@@ -60,8 +60,10 @@ PartDataset build_dataset(const std::string& source, const std::optional<BishPaP
   return build_part_dataset(std::move(clouds), params);
 }
 
-CategorizeOptions categorize_options(bool symmetric, bool all_images, bool prune) {
+CategorizeOptions categorize_options(bool symmetric, bool all_images, bool prune,
+                                     const std::string& device) {
   CategorizeOptions o;
+  o.device = search_device_from_string(device);
   o.distance = symmetric ? SetDistance::symmetric : SetDistance::oneway;
   o.all_images = all_images;
   o.prune = prune;
@@ -70,8 +72,9 @@ CategorizeOptions categorize_options(bool symmetric, bool all_images, bool prune
 
 SegmentOptions segment_options(const std::string& refine, const std::string& weights,
                                const std::string& transfer, double graph_lambda, int graph_k,
-                               bool prune) {
+                               bool prune, const std::string& device) {
   SegmentOptions o;
+  o.device = search_device_from_string(device);
   o.refine = refinement_from_string(refine);
   o.weights = weight_mode_from_string(weights);
   if (transfer == "clean")
@@ -96,12 +99,14 @@ py::dict scores_dict(const PartDataset& ds, const Categorization& cat) {
 }
 
 py::tuple categorize_cloud(const PartDataset& ds, const SurfelCloud& cloud, bool symmetric,
-                           bool all_images, const std::string& backend, bool prune) {
+                           bool all_images, const std::string& backend, bool prune,
+                           const std::string& device) {
+  const CategorizeOptions options = categorize_options(symmetric, all_images, prune, device);
   Categorization cat;
   {
     py::gil_scoped_release release;
     const TestViews views = make_test_views(cloud, ds.params, backend);
-    cat = categorize(ds, views, categorize_options(symmetric, all_images, prune));
+    cat = categorize(ds, views, options);
   }
   return py::make_tuple(ds.categories[cat.category].name, scores_dict(ds, cat));
 }
@@ -110,9 +115,10 @@ py::dict segment_cloud(const PartDataset& ds, const SurfelCloud& cloud,
                        const std::optional<std::string>& category, const std::string& refine,
                        const std::string& weights, const std::string& transfer, double graph_lambda,
                        int graph_k, bool symmetric, bool all_images, const std::string& backend,
-                       bool prune) {
+                       bool prune, const std::string& device) {
   const SegmentOptions seg_options =
-      segment_options(refine, weights, transfer, graph_lambda, graph_k, prune);
+      segment_options(refine, weights, transfer, graph_lambda, graph_k, prune, device);
+  const CategorizeOptions cat_options = categorize_options(symmetric, all_images, prune, device);
   int c = category ? category_index(ds, *category) : -1;
   std::optional<Categorization> cat;
   Segmentation seg;
@@ -120,7 +126,7 @@ py::dict segment_cloud(const PartDataset& ds, const SurfelCloud& cloud,
     py::gil_scoped_release release;
     const TestViews views = make_test_views(cloud, ds.params, backend);
     if (c < 0) {
-      cat = categorize(ds, views, categorize_options(symmetric, all_images, prune));
+      cat = categorize(ds, views, cat_options);
       c = cat->category;
     }
     seg = segment(ds, c, cloud, views, seg_options);
@@ -285,19 +291,33 @@ void bind_recognition(py::module_& m) {
       "them.");
 
   m.def("categorize", &categorize_cloud, "dataset"_a, "cloud"_a, "symmetric"_a = false,
-        "all_images"_a = false, "backend"_a = "cpu", "prune"_a = true,
+        "all_images"_a = false, "backend"_a = "cpu", "prune"_a = true, "device"_a = "cpu",
         "Categorises the cloud (spec §4): returns (category name, {category: score}), the "
         "lowest score winning. symmetric: BiSH_s of eq. (3) instead of the one-way sum; "
-        "all_images: compare with every image, not only the prototypes.");
+        "all_images: compare with every image, not only the prototypes. device: 'cpu' or "
+        "'cuda' (the same scores; raises Unavailable, with the reason, where no GPU is usable: "
+        "see cuda_device()).");
   m.def("segment", &segment_cloud, "dataset"_a, "cloud"_a, "category"_a = py::none(),
         "refine"_a = "graphcut", "weights"_a = "ref-clean", "transfer"_a = "clean",
         "graph_lambda"_a = 4.0, "graph_k"_a = 10, "symmetric"_a = false, "all_images"_a = false,
-        "backend"_a = "cpu", "prune"_a = true,
+        "backend"_a = "cpu", "prune"_a = true, "device"_a = "cpu",
         "Segments the cloud into the category's parts (spec §5-6); category None = categorise "
         "first. Returns a dict: 'category', 'labels' (N,) int32 label index per point, "
         "'label_names', 'point_labels' (a name per point), 'provisional' (N,) int32 labels "
         "before refinement, 'voted_points', 'matched_images', and 'scores' when categorised. "
-        "refine: 'graphcut', 'icm' or 'none'. Raises NoSolution when no point gets a vote.");
+        "refine: 'graphcut', 'icm' or 'none'. device: 'cpu' or 'cuda', as for categorize. "
+        "Raises NoSolution when no point gets a vote.");
+  m.def(
+      "cuda_device",
+      [] {
+        const CudaDeviceInfo i = cuda_device_info();
+        return py::dict("built"_a = i.built, "available"_a = i.available, "reason"_a = i.reason,
+                        "name"_a = i.name,
+                        "compute_capability"_a = py::make_tuple(i.compute_major, i.compute_minor),
+                        "memory_bytes"_a = i.memory_bytes);
+      },
+      "The GPU the 'cuda' search device would use: a dict with 'available' and, when it is "
+      "not, 'reason'; 'built' says whether this module was built with the CUDA search.");
 }
 
 }  // namespace partgrasp::python

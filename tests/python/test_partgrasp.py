@@ -1,6 +1,8 @@
 """Tests of the partgrasp Python module: numpy round trips, projection, dataset build/save/load,
 categorisation, segmentation against ground truth, and error translation."""
 
+import re
+
 import numpy as np
 import pytest
 
@@ -283,6 +285,24 @@ def test_segment_with_given_category_and_refinements(builtin_dataset, mug):
         match=r"category 'chair': the dataset has box, mug, sphere, torus",
     ):
         partgrasp.segment(builtin_dataset, mug, category="chair")
+
+
+def test_cuda_device_gives_the_cpu_result_or_says_why_not(builtin_dataset, mug):
+    info = partgrasp.cuda_device()
+    assert set(info) >= {"built", "available", "reason", "name"}
+    cpu = partgrasp.categorize(builtin_dataset, mug)
+    if info["available"]:
+        assert partgrasp.categorize(builtin_dataset, mug, device="cuda") == cpu
+        gpu = partgrasp.segment(builtin_dataset, mug, device="cuda")
+        assert list(gpu["labels"]) == list(partgrasp.segment(builtin_dataset, mug)["labels"])
+    else:
+        assert info["reason"]
+        with pytest.raises(partgrasp.Unavailable, match=re.escape(info["reason"])):
+            partgrasp.categorize(builtin_dataset, mug, device="cuda")
+        with pytest.raises(partgrasp.Unavailable):
+            partgrasp.segment(builtin_dataset, mug, category="mug", device="cuda")
+    with pytest.raises(partgrasp.InvalidInput, match="expected cpu or cuda"):
+        partgrasp.categorize(builtin_dataset, mug, device="gpu")
 
 
 def test_load_query_drops_labels(tmp_path, builtin_dataset, mug):
