@@ -88,6 +88,8 @@ check() {
   fi
   local vendor=/usr/local/nvidia/share/glvnd/egl_vendor.d/10_nvidia.json
   [ -f "$vendor" ] && export __EGL_VENDOR_LIBRARY_FILENAMES="$vendor"
+  # On an NVIDIA machine the EGL test must find the GPU's device platform, not a software one.
+  command -v nvidia-smi >/dev/null 2>&1 && export PARTGRASP_EXPECT_EGL_NVIDIA=1
 
   local cuda=()
   if [ -x /usr/local/cuda/bin/nvcc ]; then

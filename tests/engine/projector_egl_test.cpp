@@ -220,6 +220,12 @@ TEST(EglProjector, ReportsRenderer) {
   std::cout << "[ egl ] platform " << info.platform << " (device " << info.device_index << "), EGL "
             << info.egl_version << " " << info.egl_vendor << ", GL " << info.gl_vendor << " | "
             << info.gl_renderer << " | " << info.gl_version << "\n";
+  // The GPU check (scripts/gpu-check.sh) sets this on an NVIDIA machine: there the backend must
+  // have chosen the EGL device platform on the GPU, not a software renderer.
+  if (const char* v = std::getenv("PARTGRASP_EXPECT_EGL_NVIDIA"); v && std::string(v) == "1") {
+    EXPECT_EQ(info.platform, "device");
+    EXPECT_NE(info.gl_vendor.find("NVIDIA"), std::string::npos) << info.gl_vendor;
+  }
 }
 
 TEST(EglProjector, SphereMatchesCpu) {
@@ -460,12 +466,25 @@ TEST(EglProjector, PlatformCanBeForced) {
   PARTGRASP_REQUIRE_EGL(egl);
   const SurfelCloud cloud = sphere_cloud(2000, 0.1f, 0.009f);
   const auto cams = grid_views(cloud, Intrinsics::square(128));
+  // Mesa's surfaceless platform exists wherever Mesa is; a GPU machine with only NVIDIA's EGL
+  // has none, and then forcing it must say so with Unavailable.
+  const bool mesa = egl_renderer_info().gl_vendor.find("NVIDIA") == std::string::npos;
   {
     test::ScopedEnv env("PARTGRASP_EGL_PLATFORM", "surfaceless");
-    const EglRendererInfo info = egl_renderer_info();
-    EXPECT_EQ(info.platform, "surfaceless");
-    EXPECT_EQ(info.device_index, -1);
-    expect_agree(*make_projector("egl"), cloud, cams, {}, "surfaceless platform");
+    if (mesa) {
+      const EglRendererInfo info = egl_renderer_info();
+      EXPECT_EQ(info.platform, "surfaceless");
+      EXPECT_EQ(info.device_index, -1);
+      expect_agree(*make_projector("egl"), cloud, cams, {}, "surfaceless platform");
+    } else {
+      try {
+        const EglRendererInfo info = egl_renderer_info();
+        EXPECT_EQ(info.platform, "surfaceless");
+        std::cout << "[ egl ] forced surfaceless platform: " << info.gl_renderer << "\n";
+      } catch (const Unavailable& e) {
+        std::cout << "[ egl ] no surfaceless platform beside NVIDIA's EGL: " << e.what() << "\n";
+      }
+    }
   }
   {
     // Mesa lists its software device, so the device platform works without a GPU as well.
