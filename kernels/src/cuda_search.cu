@@ -18,13 +18,8 @@ namespace partgrasp {
 
 namespace {
 
-// (value, position) as one integer ordered as the search is: the smaller value, then the lower
-// position (image_search.cpp's Key).
-using Key = unsigned long long;
-
-__host__ __device__ inline Key make_key(int value, int position) {
-  return (Key(unsigned(value)) << 32) | Key(unsigned(position));
-}
+using flat::Key;
+using flat::kNoKey;
 
 void check(cudaError_t status, const char* call) {
   if (status != cudaSuccess)
@@ -101,20 +96,6 @@ class Stream {
   cudaStream_t stream_ = nullptr;
 };
 
-struct LaunchArgs {
-  flat::BankView queries, bank;
-  const std::int32_t* candidates;  // null: position = bank image
-  int count;                       // candidates per query
-  int query_offset;                // the first query of this launch
-  bool compat, both_directions;
-};
-
-__device__ inline int candidate_image(const LaunchArgs& a, int position) {
-  return a.candidates != nullptr ? a.candidates[position] : position;
-}
-
-constexpr Key kNoKey = ~Key{0};
-
 // The least key over the 32 lanes of a warp (every lane must take part).
 __device__ inline Key warp_min(Key key) {
   for (int offset = 16; offset > 0; offset >>= 1) {
@@ -124,54 +105,41 @@ __device__ inline Key warp_min(Key key) {
   return key;
 }
 
+// The kernels are thin: what each thread computes is flat::Search (flat_bish.hpp), which the
+// host tests also run, in the same three passes (flat_nearest() in flat_bank.cpp).
+
 // Pass 1: the bound key of every pair, and each query's least bound key (one atomic per warp).
-__global__ void bound_keys(LaunchArgs a, Key* keys, Key* least) {
+__global__ void bound_keys(flat::Search a, Key* keys, Key* least) {
   const int position = int(blockIdx.x * blockDim.x + threadIdx.x);
-  const std::size_t k = blockIdx.y;
+  const int k = int(blockIdx.y);
   Key key = kNoKey;
   if (position < a.count) {
-    const int bound =
-        flat::pair_value<true>(a.queries, a.query_offset + int(k), a.bank,
-                               candidate_image(a, position), a.compat, a.both_directions);
-    key = make_key(bound, position);
-    keys[k * a.count + position] = key;
+    key = a.bound_key(k, position);
+    keys[std::size_t(k) * a.count + position] = key;
   }
   key = warp_min(key);
   if ((threadIdx.x & 31) == 0 && key != kNoKey) atomicMin(&least[k], key);
 }
 
 // Pass 2: each query's best starts as the true key of its least-bound pair.
-__global__ void seed_best(LaunchArgs a, int queries, const Key* least, Key* best,
+__global__ void seed_best(flat::Search a, int queries, const Key* least, Key* best,
                           unsigned long long* evaluated) {
   const int k = int(blockIdx.x * blockDim.x + threadIdx.x);
   if (k >= queries) return;
-  const int position = int(least[k] & 0xffffffffull);
-  const int value =
-      flat::pair_value<false>(a.queries, a.query_offset + k, a.bank, candidate_image(a, position),
-                              a.compat, a.both_directions);
-  best[k] = make_key(value, position);
+  best[k] = a.true_key(k, flat::key_position(least[k]));
   evaluated[k] = 1;
 }
 
-// Pass 3: every pair whose bound key does not exceed the best key found so far (spec §8.2: it
-// could still beat it, or tie with a lower position). Without `keys` (no pruning), every pair.
-// A pair skipped here has a bound key above some true key already found, so above the answer's.
-__global__ void evaluate(LaunchArgs a, const Key* keys, const Key* least, Key* best,
+// Pass 3: the pairs flat::needs_evaluation() keeps; without `keys` (no pruning), every pair.
+__global__ void evaluate(flat::Search a, const Key* keys, const Key* least, Key* best,
                          unsigned long long* evaluated) {
   const int position = int(blockIdx.x * blockDim.x + threadIdx.x);
-  const std::size_t k = blockIdx.y;
+  const int k = int(blockIdx.y);
   bool run = position < a.count;
-  if (run && keys != nullptr) {
-    const Key bound = keys[k * a.count + position];
-    const Key current = *static_cast<volatile const Key*>(&best[k]);
-    run = bound != least[k] && bound <= current;  // least[k] is the seed, already evaluated
-  }
-  if (run) {
-    const int value =
-        flat::pair_value<false>(a.queries, a.query_offset + int(k), a.bank,
-                                candidate_image(a, position), a.compat, a.both_directions);
-    atomicMin(&best[k], make_key(value, position));
-  }
+  if (run && keys != nullptr)
+    run = flat::needs_evaluation(keys[std::size_t(k) * a.count + position], least[k],
+                                 *static_cast<volatile const Key*>(&best[k]));
+  if (run) atomicMin(&best[k], a.true_key(k, position));
   const unsigned lanes = __ballot_sync(0xffffffffu, run);
   if ((threadIdx.x & 31) == 0 && lanes != 0)
     atomicAdd(&evaluated[k], (unsigned long long)__popc(lanes));
@@ -430,13 +398,13 @@ std::vector<NearestImage> CudaImageBank::Impl::search(std::span<const SlabImage*
   Key* keys = options.prune ? at<Key>(device, o_keys) : nullptr;
   std::vector<Key> host_result(2 * per_launch);
 
-  LaunchArgs args{query_view,
-                  bank.view(),
-                  whole_bank ? nullptr : at<std::int32_t>(device, o_candidates),
-                  int(count),
-                  0,
-                  options.bish.dp_compat,
-                  options.bish.both_directions};
+  flat::Search args{query_view,
+                    bank.view(),
+                    whole_bank ? nullptr : at<std::int32_t>(device, o_candidates),
+                    int(count),
+                    0,
+                    options.bish.dp_compat,
+                    options.bish.both_directions};
   const unsigned blocks = unsigned((count + kThreads - 1) / kThreads);
   for (std::size_t q0 = 0; q0 < queries.size(); q0 += per_launch) {
     const std::size_t n = std::min(per_launch, queries.size() - q0);
@@ -459,7 +427,7 @@ std::vector<NearestImage> CudaImageBank::Impl::search(std::span<const SlabImage*
                                          cudaMemcpyDeviceToHost, s));
     PARTGRASP_CUDA_CHECK(cudaStreamSynchronize(s));
     for (std::size_t k = 0; k < n; ++k) {
-      out[q0 + k] = {int(host_result[k] & 0xffffffffull), int(host_result[k] >> 32)};
+      out[q0 + k] = {flat::key_position(host_result[k]), flat::key_value(host_result[k])};
       if (stats != nullptr) stats->evaluated += std::int64_t(host_result[per_launch + k]);
     }
   }

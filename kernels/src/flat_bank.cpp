@@ -1,6 +1,9 @@
 #include "partgrasp/kernels/flat_bank.hpp"
 
+#include <algorithm>
 #include <limits>
+#include <numeric>
+#include <random>
 #include <stdexcept>
 #include <string>
 
@@ -91,6 +94,47 @@ int flat_bish_lower_bound(const FlatSlabBank& tests, int t, const FlatSlabBank& 
   check_index(data, d, "dataset");
   return flat::pair_value<true>(view_of(tests), t, view_of(data), d, options.dp_compat,
                                 options.both_directions);
+}
+
+std::vector<NearestImage> flat_nearest(const FlatSlabBank& queries, const FlatSlabBank& bank,
+                                       const std::vector<std::int32_t>* candidates,
+                                       const SearchOptions& options, std::uint64_t order_seed,
+                                       SearchStats* stats) {
+  const int count = candidates != nullptr ? int(candidates->size()) : bank.images();
+  if (candidates != nullptr)
+    for (const std::int32_t c : *candidates) check_index(bank, c, "candidate");
+  const flat::Search search{view_of(queries),
+                            view_of(bank),
+                            candidates != nullptr ? candidates->data() : nullptr,
+                            count,
+                            0,
+                            options.bish.dp_compat,
+                            options.bish.both_directions};
+  std::vector<int> order(static_cast<std::size_t>(count));
+  std::iota(order.begin(), order.end(), 0);
+  if (order_seed != 0) std::shuffle(order.begin(), order.end(), std::mt19937_64(order_seed));
+
+  std::vector<NearestImage> out(std::size_t(queries.images()));
+  std::vector<flat::Key> keys(static_cast<std::size_t>(count));
+  for (int k = 0; k < queries.images(); ++k) {
+    if (stats != nullptr) stats->candidates += count;
+    if (count == 0) continue;
+    std::int64_t evaluated = 0;
+    flat::Key least = flat::kNoKey, best = flat::kNoKey;
+    if (options.prune) {
+      for (const int p : order) least = std::min(least, keys[p] = search.bound_key(k, p));  // 1
+      best = search.true_key(k, flat::key_position(least));                                 // 2
+      evaluated = 1;
+    }
+    for (const int p : order)  // 3
+      if (!options.prune || flat::needs_evaluation(keys[p], least, best)) {
+        best = std::min(best, search.true_key(k, p));
+        ++evaluated;
+      }
+    out[k] = {flat::key_position(best), flat::key_value(best)};
+    if (stats != nullptr) stats->evaluated += evaluated;
+  }
+  return out;
 }
 
 }  // namespace partgrasp

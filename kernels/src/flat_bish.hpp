@@ -223,4 +223,54 @@ PARTGRASP_HD int pair_value(const BankView& test, int t, const BankView& data, i
   return total;
 }
 
+// ---- the passes of the pruned search (cuda_search.cu), one (query k, position) at a time ----
+
+// (value, position) as one integer ordered as the search is: the smaller value, then the lower
+// position (image_search.cpp's Key). Values are >= 0.
+using Key = unsigned long long;
+inline constexpr Key kNoKey = ~Key{0};
+
+PARTGRASP_HD Key make_key(int value, int position) {
+  return (Key(unsigned(value)) << 32) | Key(unsigned(position));
+}
+PARTGRASP_HD int key_value(Key key) {
+  return int(key >> 32);
+}
+PARTGRASP_HD int key_position(Key key) {
+  return int(key & 0xffffffffull);
+}
+
+// One search call: queries [query_offset, …) of `queries` against `count` candidates of `bank`.
+struct Search {
+  BankView queries, bank;
+  const std::int32_t* candidates;  // null: position = bank image
+  int count;                       // candidates per query
+  int query_offset;                // the first query of this launch
+  bool compat, both_directions;
+
+  PARTGRASP_HD int image(int position) const {
+    return candidates != nullptr ? candidates[position] : position;
+  }
+  // Pass 1: the bound key of query k (of this launch) and the candidate at `position`.
+  PARTGRASP_HD Key bound_key(int k, int position) const {
+    return make_key(
+        pair_value<true>(queries, query_offset + k, bank, image(position), compat, both_directions),
+        position);
+  }
+  // Passes 2 and 3: the true key.
+  PARTGRASP_HD Key true_key(int k, int position) const {
+    return make_key(pair_value<false>(queries, query_offset + k, bank, image(position), compat,
+                                      both_directions),
+                    position);
+  }
+};
+
+// Pass 3's test (spec §8.2): a pair is evaluated unless it is the seed (the least bound key,
+// already evaluated in pass 2) or its bound key exceeds the best true key found so far. A
+// skipped pair's bound key, so its true key, exceeds a true key already found: it can neither
+// beat the answer nor win a tie against it, whatever the order in which pairs are taken.
+PARTGRASP_HD bool needs_evaluation(Key bound, Key least, Key best) {
+  return bound != least && bound <= best;
+}
+
 }  // namespace partgrasp::flat

@@ -2,6 +2,7 @@
 // host: on every pair it must give exactly bish() and bish_lower_bound(), in compat and clean
 // mode, rows only and both directions.
 #include "partgrasp/kernels/flat_bank.hpp"
+#include "partgrasp/kernels/image_search.hpp"
 
 #include <gtest/gtest.h>
 
@@ -104,6 +105,59 @@ TEST(FlatBank, LayoutIndexesEveryImageAndSlab) {
     }
   EXPECT_EQ(bank.first.size(), slabs);
   EXPECT_GT(bank.bytes(), slabs * 20);
+}
+
+// The CUDA search's passes, run on the host in shuffled orders as GPU threads may run them, give
+// nearest_image()'s index and value, ties to the lowest position included.
+TEST(FlatBank, ThePassesOfTheCudaSearchGiveNearestImage) {
+  std::mt19937_64 rng(31);
+  std::vector<SlabImage> pool;
+  for (int k = 0; k < 60; ++k)
+    pool.push_back(k % 2 ? test::random_slab_image(rng, 32, 12, 12, 20)
+                         : test::random_mask_slab_image(rng, 32, 10));
+  std::vector<const SlabImage*> bank;
+  for (int k = 0; k < 400; ++k) bank.push_back(&pool[rng() % pool.size()]);  // many copies: ties
+  std::vector<SlabImage> own;
+  for (int k = 0; k < 6; ++k) own.push_back(test::random_mask_slab_image(rng, 32, 10));
+  std::vector<const SlabImage*> queries;
+  for (const SlabImage& q : own) queries.push_back(&q);
+  for (int k = 0; k < 6; ++k) queries.push_back(bank[rng() % bank.size()]);
+  const FlatSlabBank flat_bank = make_flat_bank(bank), flat_queries = make_flat_bank(queries);
+  std::vector<std::int32_t> candidates;
+  for (int k = 0; k < 300; ++k) candidates.push_back(std::int32_t(rng() % bank.size()));
+  std::vector<const SlabImage*> sub;
+  for (const std::int32_t c : candidates) sub.push_back(bank[c]);
+
+  for (const bool compat : {true, false})
+    for (const bool prune : {true, false})
+      for (const std::uint64_t order : {0, 1, 2}) {
+        SearchOptions options;
+        options.bish = {compat, true};
+        options.prune = prune;
+        SearchStats stats;
+        const std::vector<NearestImage> all =
+            flat_nearest(flat_queries, flat_bank, nullptr, options, order, &stats);
+        const std::vector<NearestImage> some =
+            flat_nearest(flat_queries, flat_bank, &candidates, options, order);
+        for (std::size_t q = 0; q < queries.size(); ++q) {
+          const NearestImage a = nearest_image(*queries[q], bank, options);
+          const NearestImage b = nearest_image(*queries[q], sub, options);
+          ASSERT_EQ(all[q].index, a.index) << "query " << q << " order " << order;
+          ASSERT_EQ(all[q].value, a.value) << "query " << q;
+          ASSERT_EQ(some[q].index, b.index) << "query " << q << " order " << order;
+          ASSERT_EQ(some[q].value, b.value) << "query " << q;
+        }
+        EXPECT_EQ(stats.candidates, 12 * 400);
+        if (prune)
+          EXPECT_LT(stats.evaluated, stats.candidates / 2);
+        else
+          EXPECT_EQ(stats.evaluated, stats.candidates);
+      }
+  const std::vector<std::int32_t> none;
+  const std::vector<NearestImage> empty = flat_nearest(flat_queries, flat_bank, &none, {}, 0);
+  EXPECT_EQ(empty[0].index, -1);
+  const std::vector<std::int32_t> bad = {400};
+  EXPECT_THROW(flat_nearest(flat_queries, flat_bank, &bad, {}, 0), std::invalid_argument);
 }
 
 TEST(FlatBank, BadImagesAreRefused) {

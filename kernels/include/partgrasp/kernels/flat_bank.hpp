@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "partgrasp/kernels/bish.hpp"
+#include "partgrasp/kernels/image_search.hpp"
 #include "partgrasp/kernels/slabs.hpp"
 
 namespace partgrasp {
@@ -44,5 +45,14 @@ int flat_bish(const FlatSlabBank& tests, int t, const FlatSlabBank& data, int d,
 // The same for bish_lower_bound().
 int flat_bish_lower_bound(const FlatSlabBank& tests, int t, const FlatSlabBank& data, int d,
                           const BishOptions& options);
+
+// The CUDA search's three passes (cuda_search.cu) run on the host with the same per-pair code:
+// the bound key of every pair, the seed, then the pairs that flat::needs_evaluation() keeps,
+// taken in the order `order_seed` shuffles (0: position order), as GPU threads may take them.
+// `candidates` null: the whole bank. For the tests; nearest_image() is the CPU search.
+std::vector<NearestImage> flat_nearest(const FlatSlabBank& queries, const FlatSlabBank& bank,
+                                       const std::vector<std::int32_t>* candidates,
+                                       const SearchOptions& options, std::uint64_t order_seed,
+                                       SearchStats* stats = nullptr);
 
 }  // namespace partgrasp
