@@ -86,6 +86,10 @@ check() {
     for f in "$dir"/gl/*.deb; do dpkg -x "$f" /; done
     ldconfig
   fi
+  local d
+  for d in /usr/local/nvidia/lib64 /usr/local/nvidia/lib; do  # the driver's libraries (EGL, CUDA)
+    [ -d "$d" ] && export LD_LIBRARY_PATH="${LD_LIBRARY_PATH:+$LD_LIBRARY_PATH:}$d"
+  done
   local vendor=/usr/local/nvidia/share/glvnd/egl_vendor.d/10_nvidia.json
   [ -f "$vendor" ] && export __EGL_VENDOR_LIBRARY_FILENAMES="$vendor"
   # On an NVIDIA machine the EGL test must find the GPU's device platform, not a software one.
