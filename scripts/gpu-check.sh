@@ -18,7 +18,8 @@
 #   gpu_psb_search_test        CUDA = CPU search on PSB images (1520 x 13 680 pairs)
 #   engine_projector_egl_test  the EGL backend (device platform on NVIDIA) against the CPU
 #   gpu_bench                  pairs/s and projection times, CPU side on 2 threads
-# Logs and the benchmark's JSON go to $OUT when it is set (the device tool), else build-gpu/.
+# Logs (build.log, tests.log) and the benchmark's table and JSON go to $OUT when it is set (the
+# device tool, which brings back at most 8 files), else to build-gpu/.
 set -uo pipefail
 cd "$(dirname "$0")/.."
 root_dir="$PWD"
@@ -106,27 +107,32 @@ check() {
   echo "== build (tests/gpu -> build-gpu)"
   export CMAKE_POLICY_VERSION_MINIMUM=3.5  # GoogleTest 1.12's minimum, for CMake 4
   if ! cmake -S tests/gpu -B build-gpu -G Ninja -DCMAKE_BUILD_TYPE=Release \
-    -DGTEST_SOURCE_DIR="$gtest" "${prefix[@]}" "${cuda[@]}" >"$out/configure.log" 2>&1 ||
-    ! ninja -C build-gpu >"$out/build.log" 2>&1; then
-    tail -40 "$out/configure.log" "$out/build.log" 2>/dev/null
+    -DGTEST_SOURCE_DIR="$gtest" "${prefix[@]}" "${cuda[@]}" >"$out/build.log" 2>&1 ||
+    ! ninja -C build-gpu >>"$out/build.log" 2>&1; then
+    tail -40 "$out/build.log"
     echo "gpu-check: FAILED to build"
     return 1
   fi
   echo "built in $((SECONDS - start)) s"
 
   echo "== tests"
-  local t
+  # One log for all tests (the device tool brings back at most 8 files).
+  local t log="$out/tests.log"
+  : >"$log"
   for t in kernels_flat_bank_test kernels_cuda_search_test gpu_psb_search_test \
     engine_projector_egl_test; do
-    if PARTGRASP_GPU_PSB_BANK="$root_dir/$dir/psb.bank" build-gpu/$t >"$out/$t.log" 2>&1; then
-      echo "$t: passed ($(grep -c '^\[       OK \]' "$out/$t.log") ok," \
-        "$(grep -c '^\[  SKIPPED \] [A-Za-z]' "$out/$t.log") skipped)"
+    echo "######## $t" >>"$log"
+    local one="build-gpu/$t.log"
+    if PARTGRASP_GPU_PSB_BANK="$root_dir/$dir/psb.bank" build-gpu/$t >"$one" 2>&1; then
+      echo "$t: passed ($(grep -c '^\[       OK \]' "$one") ok," \
+        "$(grep -c '^\[  SKIPPED \] [A-Za-z]' "$one") skipped)"
     else
       echo "$t: FAILED"
-      grep -E 'Failure|FAILED|Skipped' -A3 "$out/$t.log" | head -30
+      grep -E 'Failure|FAILED|Skipped' -A3 "$one" | head -30
       failed=1
     fi
-    grep -E '^\[ (egl|psb) \]|no GPU: ' "$out/$t.log" | sort -u | head -8
+    grep -E '^\[ (egl|psb) \]|no GPU: ' "$one" | sort -u | head -8
+    cat "$one" >>"$log"
   done
 
   echo "== benchmark"
