@@ -13,11 +13,7 @@ target_include_directories(partgrasp_kernels PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(partgrasp_kernels PUBLIC TBB::tbb PRIVATE partgrasp_flags)
 if(PARTGRASP_CUDA)
-  # The CUDA runtime is linked statically: a program needs only the driver (libcuda) at run time,
-  # and runs, reporting the GPU path unavailable, where there is none.
-  set_target_properties(partgrasp_kernels PROPERTIES CUDA_RUNTIME_LIBRARY Static)
-  target_link_libraries(partgrasp_kernels PRIVATE CUDA::cudart_static)
-  target_compile_definitions(partgrasp_kernels PUBLIC PARTGRASP_HAVE_CUDA=1)
+  partgrasp_link_cuda_search(partgrasp_kernels)
 endif()
 
 install(TARGETS partgrasp_kernels EXPORT partgraspTargets
