@@ -205,7 +205,8 @@ int main(int argc, char** argv) {
                    "Cloud colours encode part labels (one colour per part)");
 
   app.add_subcommand(
-      "backends", "List the projection backends and the CUDA search device, and whether each runs here");
+      "backends",
+      "List the projection backends and the CUDA search device, and whether each runs here");
   cli::RecognitionCommands recognition;
   recognition.add_to(app);
   cli::SynthCommands synth;
