@@ -106,9 +106,12 @@ check() {
 
   echo "== build (tests/gpu -> build-gpu)"
   export CMAKE_POLICY_VERSION_MINIMUM=3.5  # GoogleTest 1.12's minimum, for CMake 4
-  if ! cmake -S tests/gpu -B build-gpu -G Ninja -DCMAKE_BUILD_TYPE=Release \
+  local generator=(-G Ninja)
+  command -v ninja >/dev/null 2>&1 || generator=(-G "Unix Makefiles")
+  cmake --version | head -1
+  if ! cmake -S tests/gpu -B build-gpu "${generator[@]}" -DCMAKE_BUILD_TYPE=Release \
     -DGTEST_SOURCE_DIR="$gtest" "${prefix[@]}" "${cuda[@]}" >"$out/build.log" 2>&1 ||
-    ! ninja -C build-gpu >>"$out/build.log" 2>&1; then
+    ! cmake --build build-gpu --parallel "$(nproc)" >>"$out/build.log" 2>&1; then
     tail -40 "$out/build.log"
     echo "gpu-check: FAILED to build"
     return 1

@@ -10,7 +10,8 @@
 #   - gpu_bench: the issue's speed ratios, as a table and JSON.
 # Dependencies: TBB, Eigen 3.4, EGL + OpenGL headers and glvnd, GoogleTest's source
 # (-DGTEST_SOURCE_DIR), CUDA. gpu-check.sh brings Debian's packages of the first four along.
-cmake_minimum_required(VERSION 3.24)
+# 3.18: CUDA architectures with -real; the GPU machine's CMake may be older than the main build's.
+cmake_minimum_required(VERSION 3.18)
 project(partgrasp_gpu_check LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
