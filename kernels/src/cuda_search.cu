@@ -37,11 +37,6 @@ class DeviceArray {
     // One element at least: a zero-byte cudaMalloc may return null, which reads as "absent".
     PARTGRASP_CUDA_CHECK(cudaMalloc(&data_, std::max<std::size_t>(count, 1) * sizeof(T)));
   }
-  DeviceArray(const std::vector<T>& host, cudaStream_t stream) : DeviceArray(host.size()) {
-    if (!host.empty())
-      PARTGRASP_CUDA_CHECK(cudaMemcpyAsync(data_, host.data(), host.size() * sizeof(T),
-                                           cudaMemcpyHostToDevice, stream));
-  }
   ~DeviceArray() {
     if (data_ != nullptr) cudaFree(data_);
   }
@@ -58,29 +53,6 @@ class DeviceArray {
  private:
   T* data_ = nullptr;
   std::size_t count_ = 0;
-};
-
-// A FlatSlabBank's arrays on the device.
-struct DeviceBank {
-  DeviceArray<std::int32_t> slab_begin, slab_count, length;
-  DeviceArray<std::int16_t> first, last, run_count;
-  DeviceArray<std::uint32_t> run_begin, hole_begin;
-  DeviceArray<Run> runs;
-
-  DeviceBank(const FlatSlabBank& b, cudaStream_t s)
-      : slab_begin(b.slab_begin, s),
-        slab_count(b.slab_count, s),
-        length(b.length, s),
-        first(b.first, s),
-        last(b.last, s),
-        run_count(b.run_count, s),
-        run_begin(b.run_begin, s),
-        hole_begin(b.hole_begin, s),
-        runs(b.runs, s) {}
-  flat::BankView view() const {
-    return {slab_begin.get(), slab_count.get(), length.get(),     first.get(), last.get(),
-            run_count.get(),  run_begin.get(),  hole_begin.get(), runs.get()};
-  }
 };
 
 // A stream of one call, so that calls from several threads do not wait on each other.
@@ -184,18 +156,12 @@ CudaDeviceInfo probe_device() {
   info.memory_bytes = prop.totalGlobalMem;
   // A launch proves there is a kernel image for this device (sm_80 and sm_90 code, sm_90 PTX).
   int* flag = nullptr;
+  int value = 0;
   cudaError_t e = cudaMalloc(&flag, sizeof(int));
   if (e == cudaSuccess) {
     probe<<<1, 1>>>(flag);
     e = cudaGetLastError();
-    if (e == cudaSuccess) e = cudaDeviceSynchronize();
-    int value = 0;
     if (e == cudaSuccess) e = cudaMemcpy(&value, flag, sizeof(int), cudaMemcpyDeviceToHost);
-    if (e == cudaSuccess && value != 12) {
-      info.reason = "the probe kernel wrote " + std::to_string(value) + ", expected 12";
-      cudaFree(flag);
-      return info;
-    }
     cudaFree(flag);
   }
   if (e != cudaSuccess) {
@@ -203,9 +169,11 @@ CudaDeviceInfo probe_device() {
                   std::to_string(prop.major) + std::to_string(prop.minor) +
                   "): " + cudaGetErrorName(e) + ": " + cudaGetErrorString(e);
     cudaGetLastError();
-    return info;
+  } else if (value != 12) {
+    info.reason = "the probe kernel wrote " + std::to_string(value) + ", expected 12";
+  } else {
+    info.available = true;
   }
-  info.available = true;
   return info;
 }
 
@@ -251,17 +219,72 @@ struct Layout {
   }
 };
 
+// Where a FlatSlabBank's arrays lie in a buffer that Layout lays out: the bank is uploaded so,
+// once, and each call's queries so, in its workspace.
+struct Placement {
+  std::size_t slab_begin, slab_count, length, first, last, run_count, run_begin, hole_begin, runs;
+};
+
+Placement place(const FlatSlabBank& b, Layout& layout) {
+  return {layout.add<std::int32_t>(b.slab_begin.size()),
+          layout.add<std::int32_t>(b.slab_count.size()),
+          layout.add<std::int32_t>(b.length.size()),
+          layout.add<std::int16_t>(b.first.size()),
+          layout.add<std::int16_t>(b.last.size()),
+          layout.add<std::int16_t>(b.run_count.size()),
+          layout.add<std::uint32_t>(b.run_begin.size()),
+          layout.add<std::uint32_t>(b.hole_begin.size()),
+          layout.add<Run>(b.runs.size())};
+}
+
+// Copies the arrays into the host image of the buffer.
+void stage(const FlatSlabBank& b, const Placement& p, unsigned char* host) {
+  auto copy = [host](std::size_t offset, const auto& v) {
+    if (!v.empty()) std::memcpy(host + offset, v.data(), v.size() * sizeof(v[0]));
+  };
+  copy(p.slab_begin, b.slab_begin);
+  copy(p.slab_count, b.slab_count);
+  copy(p.length, b.length);
+  copy(p.first, b.first);
+  copy(p.last, b.last);
+  copy(p.run_count, b.run_count);
+  copy(p.run_begin, b.run_begin);
+  copy(p.hole_begin, b.hole_begin);
+  copy(p.runs, b.runs);
+}
+
+// The arrays where the buffer lies on the device.
+flat::BankView view_at(unsigned char* device, const Placement& p) {
+  return {at<std::int32_t>(device, p.slab_begin),
+          at<std::int32_t>(device, p.slab_count),
+          at<std::int32_t>(device, p.length),
+          at<std::int16_t>(device, p.first),
+          at<std::int16_t>(device, p.last),
+          at<std::int16_t>(device, p.run_count),
+          at<std::uint32_t>(device, p.run_begin),
+          at<std::uint32_t>(device, p.hole_begin),
+          at<Run>(device, p.runs)};
+}
+
 }  // namespace
 
 struct CudaImageBank::Impl {
   int images = 0;
-  std::size_t bytes = 0;
-  DeviceBank bank;
+  DeviceArray<unsigned char> buffer;  // the bank's arrays, placed as Placement says
+  flat::BankView bank{};
   mutable std::mutex pool_mutex;
   mutable std::vector<std::unique_ptr<Workspace>> pool;
 
-  Impl(const FlatSlabBank& flat, cudaStream_t stream)
-      : images(flat.images()), bytes(flat.bytes()), bank(flat, stream) {}
+  explicit Impl(const FlatSlabBank& flat) : images(flat.images()) {
+    Layout layout;
+    const Placement placement = place(flat, layout);
+    std::vector<unsigned char> host(layout.size);
+    stage(flat, placement, host.data());
+    buffer = DeviceArray<unsigned char>(layout.size);
+    PARTGRASP_CUDA_CHECK(
+        cudaMemcpy(buffer.get(), host.data(), layout.size, cudaMemcpyHostToDevice));
+    bank = view_at(buffer.get(), placement);
+  }
 
   std::unique_ptr<Workspace> take() const {
     std::lock_guard<std::mutex> lock(pool_mutex);
@@ -286,9 +309,7 @@ CudaImageBank::CudaImageBank(std::span<const SlabImage* const> images) {
   const CudaDeviceInfo info = cuda_device_info();
   if (!info.available) throw CudaUnavailable("cuda search: " + info.reason);
   PARTGRASP_CUDA_CHECK(cudaSetDevice(0));
-  Stream stream;
-  impl_ = std::make_unique<Impl>(flat, stream.get());
-  PARTGRASP_CUDA_CHECK(cudaStreamSynchronize(stream.get()));
+  impl_ = std::make_unique<Impl>(flat);
 }
 
 CudaImageBank::~CudaImageBank() = default;
@@ -299,7 +320,7 @@ int CudaImageBank::size() const {
   return impl_->images;
 }
 std::size_t CudaImageBank::device_bytes() const {
-  return impl_->bytes;
+  return impl_->buffer.bytes();
 }
 
 std::vector<NearestImage> CudaImageBank::nearest(std::span<const SlabImage* const> queries,
@@ -343,17 +364,8 @@ std::vector<NearestImage> CudaImageBank::Impl::search(std::span<const SlabImage*
 
   // One buffer: the uploaded queries and candidates first, then per launch the results (best
   // keys, then evaluation counts: one copy back), the least bounds and the bound keys.
-  const FlatSlabBank& q = flat_queries;
   Layout layout;
-  const std::size_t o_slab_begin = layout.add<std::int32_t>(q.slab_begin.size());
-  const std::size_t o_slab_count = layout.add<std::int32_t>(q.slab_count.size());
-  const std::size_t o_length = layout.add<std::int32_t>(q.length.size());
-  const std::size_t o_first = layout.add<std::int16_t>(q.first.size());
-  const std::size_t o_last = layout.add<std::int16_t>(q.last.size());
-  const std::size_t o_run_count = layout.add<std::int16_t>(q.run_count.size());
-  const std::size_t o_run_begin = layout.add<std::uint32_t>(q.run_begin.size());
-  const std::size_t o_hole_begin = layout.add<std::uint32_t>(q.hole_begin.size());
-  const std::size_t o_runs = layout.add<Run>(q.runs.size());
+  const Placement placement = place(flat_queries, layout);
   const std::size_t o_candidates = layout.add<std::int32_t>(whole_bank ? 0 : count);
   const std::size_t upload = layout.size;
   const std::size_t o_result = layout.add<Key>(2 * per_launch);
@@ -364,42 +376,20 @@ std::vector<NearestImage> CudaImageBank::Impl::search(std::span<const SlabImage*
   const cudaStream_t s = w->stream.get();
   unsigned char* device = w->reserve(layout.size);
   w->staging.resize(upload);
-  auto stage = [&](std::size_t offset, const void* data, std::size_t bytes) {
-    if (bytes > 0) std::memcpy(w->staging.data() + offset, data, bytes);
-  };
-  auto stage_array = [&](std::size_t offset, const auto& v) {
-    stage(offset, v.data(), v.size() * sizeof(v[0]));
-  };
-  stage_array(o_slab_begin, q.slab_begin);
-  stage_array(o_slab_count, q.slab_count);
-  stage_array(o_length, q.length);
-  stage_array(o_first, q.first);
-  stage_array(o_last, q.last);
-  stage_array(o_run_count, q.run_count);
-  stage_array(o_run_begin, q.run_begin);
-  stage_array(o_hole_begin, q.hole_begin);
-  stage_array(o_runs, q.runs);
-  if (!whole_bank) stage(o_candidates, candidates, count * sizeof(std::int32_t));
+  stage(flat_queries, placement, w->staging.data());
+  if (!whole_bank)
+    std::memcpy(w->staging.data() + o_candidates, candidates, count * sizeof(std::int32_t));
   PARTGRASP_CUDA_CHECK(
       cudaMemcpyAsync(device, w->staging.data(), upload, cudaMemcpyHostToDevice, s));
 
-  const flat::BankView query_view{at<std::int32_t>(device, o_slab_begin),
-                                  at<std::int32_t>(device, o_slab_count),
-                                  at<std::int32_t>(device, o_length),
-                                  at<std::int16_t>(device, o_first),
-                                  at<std::int16_t>(device, o_last),
-                                  at<std::int16_t>(device, o_run_count),
-                                  at<std::uint32_t>(device, o_run_begin),
-                                  at<std::uint32_t>(device, o_hole_begin),
-                                  at<Run>(device, o_runs)};
   Key* best = at<Key>(device, o_result);
   unsigned long long* evaluated = best + per_launch;
   Key* least = at<Key>(device, o_least);
   Key* keys = options.prune ? at<Key>(device, o_keys) : nullptr;
   std::vector<Key> host_result(2 * per_launch);
 
-  flat::Search args{query_view,
-                    bank.view(),
+  flat::Search args{view_at(device, placement),
+                    bank,
                     whole_bank ? nullptr : at<std::int32_t>(device, o_candidates),
                     int(count),
                     0,
