@@ -69,16 +69,9 @@ Categorization categorize(const PartDataset& ds, const TestViews& test,
   std::vector<SearchStats> stats(std::size_t(categories) * views);
   if (options.device == SearchDevice::cuda) {
     // Every view against one category's bank per call; the same values as the CPU search.
-    const CudaImageBank& gpu = gpu_images(ds);
-    std::vector<const SlabImage*> queries;
-    for (const SlabImage& view : test.slabs) queries.push_back(&view);
     for (int c = 0; c < categories; ++c) {
-      std::vector<NearestImage> hits;
-      try {
-        hits = gpu.nearest(queries, bank_ids[c], search, &stats[std::size_t(c) * views]);
-      } catch (const CudaUnavailable& e) {
-        throw Unavailable(std::string("categorize: ") + e.what());
-      }
+      const std::vector<NearestImage> hits = nearest_on_gpu(
+          ds, test.slabs, bank_ids[c], search, &stats[std::size_t(c) * views], "categorize");
       for (int k = 0; k < views; ++k) nearest[std::size_t(c) * views + k] = hits[k].value;
     }
   } else {

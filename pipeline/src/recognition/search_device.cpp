@@ -31,6 +31,21 @@ const CudaImageBank& gpu_images(const PartDataset& dataset) {
   return *bank;
 }
 
+std::vector<NearestImage> nearest_on_gpu(const PartDataset& dataset,
+                                         std::span<const SlabImage> views,
+                                         std::span<const std::int32_t> ids,
+                                         const SearchOptions& options, SearchStats* stats,
+                                         const char* who) {
+  std::vector<const SlabImage*> queries;
+  queries.reserve(views.size());
+  for (const SlabImage& view : views) queries.push_back(&view);
+  try {
+    return gpu_images(dataset).nearest(queries, ids, options, stats);
+  } catch (const CudaUnavailable& e) {
+    throw Unavailable(std::string(who) + ": " + e.what());
+  }
+}
+
 SearchDevice usable_search_device(SearchDevice requested, std::string* note) {
   if (requested != SearchDevice::cuda) return requested;
   const CudaDeviceInfo info = cuda_device_info();

@@ -99,14 +99,8 @@ Segmentation segment(const PartDataset& ds, int category, const SurfelCloud& clo
   search.prune = options.prune;
   search.parallel = false;
   if (options.device == SearchDevice::cuda) {
-    std::vector<const SlabImage*> queries;
-    for (const SlabImage& view : test.slabs) queries.push_back(&view);
-    std::vector<NearestImage> hits;
-    try {
-      hits = gpu_images(ds).nearest(queries, ids, search);
-    } catch (const CudaUnavailable& e) {
-      throw Unavailable(std::string("segment: ") + e.what());
-    }
+    const std::vector<NearestImage> hits =
+        nearest_on_gpu(ds, test.slabs, ids, search, nullptr, "segment");
     for (int k = 0; k < views; ++k) {
       out.matched_images[k] = ids[hits[k].index];
       out.matched_values[k] = hits[k].value;

@@ -3,8 +3,10 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "partgrasp/kernels/cuda_search.hpp"
 #include "partgrasp/pipeline/recognition/part_dataset.hpp"
@@ -21,6 +23,15 @@ SearchDevice search_device_from_string(std::string_view name);
 // Unavailable with the reason (no driver, no device, built without CUDA) when the GPU path
 // cannot run here.
 const CudaImageBank& gpu_images(const PartDataset& dataset);
+
+// Every view of `views` against the dataset images `ids` on the GPU (gpu_images()), as
+// CudaImageBank::nearest: out[k].index is a position in `ids`. Throws Unavailable, naming `who`,
+// when the GPU path cannot run or a CUDA call fails.
+std::vector<NearestImage> nearest_on_gpu(const PartDataset& dataset,
+                                         std::span<const SlabImage> views,
+                                         std::span<const std::int32_t> ids,
+                                         const SearchOptions& options, SearchStats* stats,
+                                         const char* who);
 
 // For callers that fall back: `requested`, or cpu when it is cuda and the GPU path cannot run
 // here, with *note (when given) saying why: "cuda unavailable (REASON); searching on the CPU".
