@@ -80,8 +80,10 @@ __device__ inline Key warp_min(Key key) {
 // The kernels are thin: what each thread computes is flat::Search (flat_bish.hpp), which the
 // host tests also run, in the same three passes (flat_nearest() in flat_bank.cpp).
 
-// Pass 1: the bound key of every pair, and each query's least bound key (one atomic per warp).
-__global__ void bound_keys(flat::Search a, Key* keys, Key* least) {
+// Pass 1: the bound key of every pair, and the least of each block's: its group's leader
+// (flat::kSeedGroup candidates a block).
+__global__ void bound_keys(flat::Search a, Key* keys, Key* leaders) {
+  __shared__ Key warp_least[flat::kSeedGroup / 32];
   const int position = int(blockIdx.x * blockDim.x + threadIdx.x);
   const int k = int(blockIdx.y);
   Key key = kNoKey;
@@ -90,26 +92,37 @@ __global__ void bound_keys(flat::Search a, Key* keys, Key* least) {
     keys[std::size_t(k) * a.count + position] = key;
   }
   key = warp_min(key);
-  if ((threadIdx.x & 31) == 0 && key != kNoKey) atomicMin(&least[k], key);
+  if ((threadIdx.x & 31) == 0) warp_least[threadIdx.x / 32] = key;
+  __syncthreads();
+  if (threadIdx.x == 0) {
+    for (int w = 1; w < flat::kSeedGroup / 32; ++w) key = warp_least[w] < key ? warp_least[w] : key;
+    leaders[std::size_t(k) * gridDim.x + blockIdx.x] = key;
+  }
 }
 
-// Pass 2: each query's best starts as the true key of its least-bound pair.
-__global__ void seed_best(flat::Search a, int queries, const Key* least, Key* best,
+// Pass 2: every leader's true key lowers its query's best; one thread a (group, query).
+__global__ void seed_best(flat::Search a, int groups, const Key* leaders, Key* best,
                           unsigned long long* evaluated) {
-  const int k = int(blockIdx.x * blockDim.x + threadIdx.x);
-  if (k >= queries) return;
-  best[k] = a.true_key(k, flat::key_position(least[k]));
-  evaluated[k] = 1;
+  const int group = int(blockIdx.x * blockDim.x + threadIdx.x);
+  const int k = int(blockIdx.y);
+  const bool run = group < groups;
+  if (run)
+    atomicMin(&best[k],
+              a.true_key(k, flat::key_position(leaders[std::size_t(k) * groups + group])));
+  const unsigned lanes = __ballot_sync(0xffffffffu, run);
+  if ((threadIdx.x & 31) == 0 && lanes != 0)
+    atomicAdd(&evaluated[k], (unsigned long long)__popc(lanes));
 }
 
 // Pass 3: the pairs flat::needs_evaluation() keeps; without `keys` (no pruning), every pair.
-__global__ void evaluate(flat::Search a, const Key* keys, const Key* least, Key* best,
+__global__ void evaluate(flat::Search a, const Key* keys, const Key* leaders, Key* best,
                          unsigned long long* evaluated) {
   const int position = int(blockIdx.x * blockDim.x + threadIdx.x);
   const int k = int(blockIdx.y);
   bool run = position < a.count;
   if (run && keys != nullptr)
-    run = flat::needs_evaluation(keys[std::size_t(k) * a.count + position], least[k],
+    run = flat::needs_evaluation(keys[std::size_t(k) * a.count + position],
+                                 leaders[std::size_t(k) * gridDim.x + blockIdx.x],
                                  *static_cast<volatile const Key*>(&best[k]));
   if (run) atomicMin(&best[k], a.true_key(k, position));
   const unsigned lanes = __ballot_sync(0xffffffffu, run);
@@ -121,7 +134,9 @@ __global__ void probe(int* out) {
   *out = 12;
 }
 
-constexpr int kThreads = 128;
+// Pass 1's and pass 3's blocks are the seed groups; pass 2's are as wide.
+constexpr int kThreads = flat::kSeedGroup;
+static_assert(kThreads % 32 == 0, "the warp reductions need whole warps");
 // Queries per launch: the grid's y limit, and a bound on the key buffer (queries × candidates).
 constexpr std::size_t kMaxKeyBytes = std::size_t{256} << 20;
 
@@ -363,13 +378,14 @@ std::vector<NearestImage> CudaImageBank::Impl::search(std::span<const SlabImage*
       kMaxKeyBytes / (count * sizeof(Key)), 1, std::min<std::size_t>(65535, queries.size()));
 
   // One buffer: the uploaded queries and candidates first, then per launch the results (best
-  // keys, then evaluation counts: one copy back), the least bounds and the bound keys.
+  // keys, then evaluation counts: one copy back), the group leaders and the bound keys.
   Layout layout;
   const Placement placement = place(flat_queries, layout);
   const std::size_t o_candidates = layout.add<std::int32_t>(whole_bank ? 0 : count);
   const std::size_t upload = layout.size;
   const std::size_t o_result = layout.add<Key>(2 * per_launch);
-  const std::size_t o_least = layout.add<Key>(per_launch);
+  const unsigned groups = unsigned(flat::seed_groups(int(count)));  // pass 1's blocks a query
+  const std::size_t o_leaders = layout.add<Key>(options.prune ? per_launch * groups : 0);
   const std::size_t o_keys = layout.add<Key>(options.prune ? per_launch * count : 0);
 
   std::unique_ptr<Workspace> w = take();
@@ -384,7 +400,7 @@ std::vector<NearestImage> CudaImageBank::Impl::search(std::span<const SlabImage*
 
   Key* best = at<Key>(device, o_result);
   unsigned long long* evaluated = best + per_launch;
-  Key* least = at<Key>(device, o_least);
+  Key* leaders = options.prune ? at<Key>(device, o_leaders) : nullptr;
   Key* keys = options.prune ? at<Key>(device, o_keys) : nullptr;
   std::vector<Key> host_result(2 * per_launch);
 
@@ -395,23 +411,20 @@ std::vector<NearestImage> CudaImageBank::Impl::search(std::span<const SlabImage*
                     0,
                     options.bish.dp_compat,
                     options.bish.both_directions};
-  const unsigned blocks = unsigned((count + kThreads - 1) / kThreads);
   for (std::size_t q0 = 0; q0 < queries.size(); q0 += per_launch) {
     const std::size_t n = std::min(per_launch, queries.size() - q0);
     args.query_offset = int(q0);
-    const dim3 grid(blocks, unsigned(n));
+    const dim3 grid(groups, unsigned(n));
+    PARTGRASP_CUDA_CHECK(cudaMemsetAsync(best, 0xff, n * sizeof(Key), s));
+    PARTGRASP_CUDA_CHECK(cudaMemsetAsync(evaluated, 0, n * sizeof(Key), s));
     if (options.prune) {
-      PARTGRASP_CUDA_CHECK(cudaMemsetAsync(least, 0xff, n * sizeof(Key), s));
-      bound_keys<<<grid, kThreads, 0, s>>>(args, keys, least);
+      bound_keys<<<grid, kThreads, 0, s>>>(args, keys, leaders);
       PARTGRASP_CUDA_CHECK(cudaGetLastError());
-      seed_best<<<unsigned((n + kThreads - 1) / kThreads), kThreads, 0, s>>>(args, int(n), least,
-                                                                             best, evaluated);
+      const dim3 seed_grid((groups + kThreads - 1) / kThreads, unsigned(n));
+      seed_best<<<seed_grid, kThreads, 0, s>>>(args, int(groups), leaders, best, evaluated);
       PARTGRASP_CUDA_CHECK(cudaGetLastError());
-    } else {
-      PARTGRASP_CUDA_CHECK(cudaMemsetAsync(best, 0xff, per_launch * sizeof(Key), s));
-      PARTGRASP_CUDA_CHECK(cudaMemsetAsync(evaluated, 0, per_launch * sizeof(Key), s));
     }
-    evaluate<<<grid, kThreads, 0, s>>>(args, keys, least, best, evaluated);
+    evaluate<<<grid, kThreads, 0, s>>>(args, keys, leaders, best, evaluated);
     PARTGRASP_CUDA_CHECK(cudaGetLastError());
     PARTGRASP_CUDA_CHECK(cudaMemcpyAsync(host_result.data(), best, 2 * per_launch * sizeof(Key),
                                          cudaMemcpyDeviceToHost, s));

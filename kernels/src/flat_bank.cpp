@@ -114,20 +114,31 @@ std::vector<NearestImage> flat_nearest(const FlatSlabBank& queries, const FlatSl
   std::iota(order.begin(), order.end(), 0);
   if (order_seed != 0) std::shuffle(order.begin(), order.end(), std::mt19937_64(order_seed));
 
+  const int groups = flat::seed_groups(count);
   std::vector<NearestImage> out(std::size_t(queries.images()));
   std::vector<flat::Key> keys(static_cast<std::size_t>(count));
+  std::vector<flat::Key> leaders(static_cast<std::size_t>(groups));
   for (int k = 0; k < queries.images(); ++k) {
     if (stats != nullptr) stats->candidates += count;
     if (count == 0) continue;
     std::int64_t evaluated = 0;
-    flat::Key least = flat::kNoKey, best = flat::kNoKey;
+    flat::Key best = flat::kNoKey;
+    auto leader_of = [&](int p) { return leaders[std::size_t(p / flat::kSeedGroup)]; };
     if (options.prune) {
-      for (const int p : order) least = std::min(least, keys[p] = search.bound_key(k, p));  // 1
-      best = search.true_key(k, flat::key_position(least));                                 // 2
-      evaluated = 1;
+      std::fill(leaders.begin(), leaders.end(), flat::kNoKey);
+      for (const int p : order) {  // 1
+        keys[p] = search.bound_key(k, p);
+        flat::Key& leader = leaders[std::size_t(p / flat::kSeedGroup)];
+        leader = std::min(leader, keys[p]);
+      }
+      for (const int p : order)  // 2, in the same shuffled order of the groups' leaders
+        if (keys[p] == leader_of(p)) {
+          best = std::min(best, search.true_key(k, p));
+          ++evaluated;
+        }
     }
     for (const int p : order)  // 3
-      if (!options.prune || flat::needs_evaluation(keys[p], least, best)) {
+      if (!options.prune || flat::needs_evaluation(keys[p], leader_of(p), best)) {
         best = std::min(best, search.true_key(k, p));
         ++evaluated;
       }

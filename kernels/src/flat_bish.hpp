@@ -265,12 +265,22 @@ struct Search {
   }
 };
 
-// Pass 3's test (spec §8.2): a pair is evaluated unless it is the seed (the least bound key,
-// already evaluated in pass 2) or its bound key exceeds the best true key found so far. A
-// skipped pair's bound key, so its true key, exceeds a true key already found: it can neither
-// beat the answer nor win a tie against it, whatever the order in which pairs are taken.
-PARTGRASP_HD bool needs_evaluation(Key bound, Key least, Key best) {
-  return bound != least && bound <= best;
+// The candidates of a query fall in groups of kSeedGroup consecutive positions (one CUDA block
+// of pass 1 each). Each group's least bound key is its leader: pass 2 evaluates every leader, so
+// that pass 3 starts from the least of many true keys of pairs that bound low, not from one, and
+// has far fewer pairs left to evaluate (the counts are in docs/gpu.md).
+inline constexpr int kSeedGroup = 128;
+
+PARTGRASP_HD int seed_groups(int count) {
+  return (count + kSeedGroup - 1) / kSeedGroup;
+}
+
+// Pass 3's test (spec §8.2): a pair is evaluated unless it leads its group (already evaluated in
+// pass 2) or its bound key exceeds the best true key found so far. A skipped pair's bound key, so
+// its true key, exceeds a true key already found: it can neither beat the answer nor win a tie
+// against it, whatever the order in which pairs are taken.
+PARTGRASP_HD bool needs_evaluation(Key bound, Key group_leader, Key best) {
+  return bound != group_leader && bound <= best;
 }
 
 }  // namespace partgrasp::flat

@@ -27,6 +27,7 @@
 #include "partgrasp/engine/threads.hpp"
 #include "partgrasp/engine/view_set.hpp"
 #include "partgrasp/kernels/cuda_search.hpp"
+#include "partgrasp/kernels/flat_bank.hpp"
 #include "partgrasp/kernels/image_search.hpp"
 #include "slab_fixtures.hpp"
 #include "test_support.hpp"
@@ -104,20 +105,32 @@ int main(int argc, char** argv) {
   options.bish = {false, true};  // clean DP, both directions: the default of the main build
   options.parallel = false;      // parallel over queries, as categorisation and segmentation do
   std::vector<pg::NearestImage> cpu(queries.size());
+  std::vector<pg::SearchStats> cpu_stats(queries.size());
   const double cpu_s = median_seconds(3, [&] {
     tbb::parallel_for(std::size_t{0}, queries.size(), [&](std::size_t q) {
-      cpu[q] = pg::nearest_image(*queries[q], bank, options);
+      cpu_stats[q] = {};
+      cpu[q] = pg::nearest_image(*queries[q], bank, options, &cpu_stats[q]);
     });
   });
+  std::int64_t cpu_evaluated = 0;
+  for (const pg::SearchStats& s : cpu_stats) cpu_evaluated += s.evaluated;
+  // The GPU's passes run on the host (flat_nearest): how many pairs they evaluate, GPU or not.
+  pg::SearchStats pass_stats;
+  pg::flat_nearest(pg::make_flat_bank(queries), pg::make_flat_bank(bank), nullptr, options, 0,
+                   &pass_stats);
 
   const pg::CudaDeviceInfo info = pg::cuda_device_info();
   double gpu_s = 0, upload_s = 0;
+  std::int64_t gpu_evaluated = 0;
   bool same = false;
   if (info.available) {
     std::unique_ptr<pg::CudaImageBank> device_bank;
     upload_s = seconds_of([&] { device_bank = std::make_unique<pg::CudaImageBank>(bank); });
     std::vector<pg::NearestImage> gpu;
     gpu_s = median_seconds(5, [&] { gpu = device_bank->nearest(queries, options); });
+    pg::SearchStats gpu_stats;
+    device_bank->nearest(queries, options, &gpu_stats);
+    gpu_evaluated = gpu_stats.evaluated;
     same = true;
     for (std::size_t q = 0; q < queries.size(); ++q)
       same = same && gpu[q].index == cpu[q].index && gpu[q].value == cpu[q].value;
@@ -156,6 +169,12 @@ int main(int argc, char** argv) {
   std::printf("| project %zu views 256^2, 50 k surfels: ms | %.2f | %s | %s |\n", views.size(),
               1e3 * splat_s, egl_s > 0 ? std::to_string(1e3 * egl_s).c_str() : "-",
               egl_s > 0 ? (std::to_string(splat_s / egl_s) + "x").c_str() : "-");
+  std::printf(
+      "\nPairs evaluated (the rest pruned by the lower bound): CPU search %lld (%.3f%%), "
+      "the GPU's passes %lld (%.3f%%) on the host, %s on the GPU.\n",
+      (long long)cpu_evaluated, 100.0 * double(cpu_evaluated) / pairs,
+      (long long)pass_stats.evaluated, 100.0 * double(pass_stats.evaluated) / pairs,
+      info.available ? std::to_string(gpu_evaluated).c_str() : "-");
   std::printf("\nCUDA answers equal the CPU's on every query: %s. Bank upload %.3f s. EGL: %s\n",
               info.available ? (same ? "yes" : "NO") : "not run", upload_s, egl_note.c_str());
 
@@ -166,7 +185,10 @@ int main(int argc, char** argv) {
         << ", \"queries\": " << queries.size() << ", \"bank_images\": " << bank.size()
         << ", \"cpu_pairs_per_s\": " << pairs / cpu_s
         << ", \"gpu_pairs_per_s\": " << (info.available ? pairs / gpu_s : 0)
-        << ", \"gpu_upload_s\": " << upload_s << ", \"same_answers\": " << (same ? "true" : "false")
+        << ", \"cpu_evaluated\": " << cpu_evaluated
+        << ", \"passes_evaluated_host\": " << pass_stats.evaluated
+        << ", \"gpu_evaluated\": " << gpu_evaluated << ", \"gpu_upload_s\": " << upload_s
+        << ", \"same_answers\": " << (same ? "true" : "false")
         << "}, \"projection\": {\"views\": " << views.size()
         << ", \"surfels\": 50000, \"cpu_ms\": " << 1e3 * splat_s << ", \"egl_ms\": " << 1e3 * egl_s
         << ", \"egl\": " << json_string(egl_note) << "}}\n";

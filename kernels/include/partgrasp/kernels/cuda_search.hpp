@@ -1,9 +1,10 @@
 // Nearest-image search on an NVIDIA GPU (issue 12): the same answers as nearest_image() — the
 // argmin of BiSH(query, ·) over a bank, ties to the lowest bank position — for many queries at
 // once. The bank is flattened (flat_bank.hpp) and uploaded once; each call uploads its queries,
-// computes the lower bound of spec §8.2 for every (query, candidate) pair, evaluates the least
-// bound's pair to seed each query's best, then evaluates in parallel only the pairs whose bound
-// key can still beat the best key found (the CPU search's rule, so the result is exact).
+// computes the lower bound of spec §8.2 for every (query, candidate) pair, evaluates the least-
+// bound pair of every group of 128 candidates to seed each query's best, then evaluates in
+// parallel only the other pairs whose bound key can still beat the best key found (the CPU
+// search's rule, so the result is exact).
 //
 // No CUDA type appears here: the header builds without the CUDA toolkit, and a build without
 // it (PARTGRASP_CUDA off, or no CUDA compiler) reports the GPU path unavailable, as does a

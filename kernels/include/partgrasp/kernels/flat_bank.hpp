@@ -47,8 +47,9 @@ int flat_bish_lower_bound(const FlatSlabBank& tests, int t, const FlatSlabBank& 
                           const BishOptions& options);
 
 // The CUDA search's three passes (cuda_search.cu) run on the host with the same per-pair code:
-// the bound key of every pair, the seed, then the pairs that flat::needs_evaluation() keeps,
-// taken in the order `order_seed` shuffles (0: position order), as GPU threads may take them.
+// the bound key of every pair and each group's leader (flat_bish.hpp), the true keys of the
+// leaders, then the pairs that flat::needs_evaluation() keeps, each pass taken in the order
+// `order_seed` shuffles (0: position order), as GPU threads may take them.
 // `candidates` null: the whole bank. For the tests; nearest_image() is the CPU search.
 std::vector<NearestImage> flat_nearest(const FlatSlabBank& queries, const FlatSlabBank& bank,
                                        const std::vector<std::int32_t>* candidates,
