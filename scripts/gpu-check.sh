@@ -128,7 +128,7 @@ check() {
     local one="build-gpu/$t.log"
     if PARTGRASP_GPU_PSB_BANK="$root_dir/$dir/psb.bank" build-gpu/$t >"$one" 2>&1; then
       echo "$t: passed ($(grep -c '^\[       OK \]' "$one") ok," \
-        "$(grep -c '^\[  SKIPPED \] [A-Za-z]' "$one") skipped)"
+        "$(grep -cE '^\[  SKIPPED \] [A-Za-z].* \([0-9]+ ms\)$' "$one") skipped)"
     else
       echo "$t: FAILED"
       grep -E 'Failure|FAILED|Skipped' -A3 "$one" | head -30

@@ -80,54 +80,56 @@ __device__ inline Key warp_min(Key key) {
 // The kernels are thin: what each thread computes is flat::Search (flat_bish.hpp), which the
 // host tests also run, in the same three passes (flat_nearest() in flat_bank.cpp).
 
+// In every pass blockIdx.y is the row of the launch (flat::Search) and x runs over its columns.
+
 // Pass 1: the bound key of every pair, and the least of each block's: its group's leader
-// (flat::kSeedGroup candidates a block).
+// (flat::kSeedGroup columns a block).
 __global__ void bound_keys(flat::Search a, Key* keys, Key* leaders) {
   __shared__ Key warp_least[flat::kSeedGroup / 32];
-  const int position = int(blockIdx.x * blockDim.x + threadIdx.x);
-  const int k = int(blockIdx.y);
+  const int column = int(blockIdx.x * blockDim.x + threadIdx.x);
+  const int row = int(blockIdx.y);
   Key key = kNoKey;
-  if (position < a.count) {
-    key = a.bound_key(k, position);
-    keys[std::size_t(k) * a.count + position] = key;
+  if (column < a.count) {
+    key = a.bound_key(row, column);
+    keys[std::size_t(row) * a.count + column] = key;
   }
   key = warp_min(key);
   if ((threadIdx.x & 31) == 0) warp_least[threadIdx.x / 32] = key;
   __syncthreads();
   if (threadIdx.x == 0) {
     for (int w = 1; w < flat::kSeedGroup / 32; ++w) key = warp_least[w] < key ? warp_least[w] : key;
-    leaders[std::size_t(k) * gridDim.x + blockIdx.x] = key;
+    leaders[std::size_t(row) * gridDim.x + blockIdx.x] = key;
   }
 }
 
-// Pass 2: every leader's true key lowers its query's best; one thread a (group, query).
+// Pass 2: every leader's true key lowers its row's best; one thread a (group, row).
 __global__ void seed_best(flat::Search a, int groups, const Key* leaders, Key* best,
                           unsigned long long* evaluated) {
   const int group = int(blockIdx.x * blockDim.x + threadIdx.x);
-  const int k = int(blockIdx.y);
+  const int row = int(blockIdx.y);
   const bool run = group < groups;
   if (run)
-    atomicMin(&best[k],
-              a.true_key(k, flat::key_position(leaders[std::size_t(k) * groups + group])));
+    atomicMin(&best[row],
+              a.true_key(row, flat::key_position(leaders[std::size_t(row) * groups + group])));
   const unsigned lanes = __ballot_sync(0xffffffffu, run);
   if ((threadIdx.x & 31) == 0 && lanes != 0)
-    atomicAdd(&evaluated[k], (unsigned long long)__popc(lanes));
+    atomicAdd(&evaluated[row], (unsigned long long)__popc(lanes));
 }
 
 // Pass 3: the pairs flat::needs_evaluation() keeps; without `keys` (no pruning), every pair.
 __global__ void evaluate(flat::Search a, const Key* keys, const Key* leaders, Key* best,
                          unsigned long long* evaluated) {
-  const int position = int(blockIdx.x * blockDim.x + threadIdx.x);
-  const int k = int(blockIdx.y);
-  bool run = position < a.count;
+  const int column = int(blockIdx.x * blockDim.x + threadIdx.x);
+  const int row = int(blockIdx.y);
+  bool run = column < a.count;
   if (run && keys != nullptr)
-    run = flat::needs_evaluation(keys[std::size_t(k) * a.count + position],
-                                 leaders[std::size_t(k) * gridDim.x + blockIdx.x],
-                                 *static_cast<volatile const Key*>(&best[k]));
-  if (run) atomicMin(&best[k], a.true_key(k, position));
+    run = flat::needs_evaluation(keys[std::size_t(row) * a.count + column],
+                                 leaders[std::size_t(row) * gridDim.x + blockIdx.x],
+                                 *static_cast<volatile const Key*>(&best[row]));
+  if (run) atomicMin(&best[row], a.true_key(row, column));
   const unsigned lanes = __ballot_sync(0xffffffffu, run);
   if ((threadIdx.x & 31) == 0 && lanes != 0)
-    atomicAdd(&evaluated[k], (unsigned long long)__popc(lanes));
+    atomicAdd(&evaluated[row], (unsigned long long)__popc(lanes));
 }
 
 __global__ void probe(int* out) {
@@ -313,10 +315,14 @@ struct CudaImageBank::Impl {
     pool.push_back(std::move(w));
   }
 
-  // candidates == null: the whole bank (count = images).
+  // candidates == null: the whole bank (count = images). `reverse`: the nearest query of each
+  // candidate (flat::Search).
   std::vector<NearestImage> search(std::span<const SlabImage* const> queries,
                                    const std::int32_t* candidates, std::size_t count,
-                                   const SearchOptions& options, SearchStats* stats) const;
+                                   const SearchOptions& options, SearchStats* stats,
+                                   bool reverse) const;
+  // `candidates` checked against the bank (a null pointer means "the whole bank" to search()).
+  const std::int32_t* checked(std::span<const std::int32_t> candidates) const;
 };
 
 CudaImageBank::CudaImageBank(std::span<const SlabImage* const> images) {
@@ -341,41 +347,56 @@ std::size_t CudaImageBank::device_bytes() const {
 std::vector<NearestImage> CudaImageBank::nearest(std::span<const SlabImage* const> queries,
                                                  const SearchOptions& options,
                                                  SearchStats* stats) const {
-  return impl_->search(queries, nullptr, std::size_t(impl_->images), options, stats);
+  return impl_->search(queries, nullptr, std::size_t(impl_->images), options, stats, false);
 }
 
 std::vector<NearestImage> CudaImageBank::nearest(std::span<const SlabImage* const> queries,
                                                  std::span<const std::int32_t> candidates,
                                                  const SearchOptions& options,
                                                  SearchStats* stats) const {
+  return impl_->search(queries, impl_->checked(candidates), candidates.size(), options, stats,
+                       false);
+}
+
+std::vector<NearestImage> CudaImageBank::nearest_queries(std::span<const SlabImage* const> queries,
+                                                         std::span<const std::int32_t> candidates,
+                                                         const SearchOptions& options,
+                                                         SearchStats* stats) const {
+  return impl_->search(queries, impl_->checked(candidates), candidates.size(), options, stats,
+                       true);
+}
+
+const std::int32_t* CudaImageBank::Impl::checked(std::span<const std::int32_t> candidates) const {
   for (std::size_t i = 0; i < candidates.size(); ++i)
-    if (candidates[i] < 0 || candidates[i] >= impl_->images)
+    if (candidates[i] < 0 || candidates[i] >= images)
       throw std::invalid_argument("cuda search: candidate " + std::to_string(i) + " is image " +
                                   std::to_string(candidates[i]) + ", expected 0.." +
-                                  std::to_string(impl_->images - 1));
-  // A null pointer means "the whole bank" below; an empty list has no candidates.
+                                  std::to_string(images - 1));
+  // An empty list has no candidates, which is not "the whole bank".
   static const std::int32_t kNone = 0;
-  return impl_->search(queries, candidates.empty() ? &kNone : candidates.data(), candidates.size(),
-                       options, stats);
+  return candidates.empty() ? &kNone : candidates.data();
 }
 
 std::vector<NearestImage> CudaImageBank::Impl::search(std::span<const SlabImage* const> queries,
                                                       const std::int32_t* candidates,
                                                       std::size_t count,
                                                       const SearchOptions& options,
-                                                      SearchStats* stats) const {
+                                                      SearchStats* stats, bool reverse) const {
   const bool whole_bank = candidates == nullptr;
-  if (count > std::size_t(INT_MAX))
-    throw std::invalid_argument("cuda search: " + std::to_string(count) +
-                                " candidates, at most INT_MAX");
+  if (count > std::size_t(INT_MAX) || queries.size() > std::size_t(INT_MAX))
+    throw std::invalid_argument("cuda search: " + std::to_string(count) + " candidates and " +
+                                std::to_string(queries.size()) + " queries, at most INT_MAX each");
   const FlatSlabBank flat_queries = make_flat_bank(queries);
-  std::vector<NearestImage> out(queries.size());
+  // Rows are what the nearest is sought for; each is compared with all its columns.
+  const std::size_t rows = reverse ? count : queries.size();
+  const std::size_t columns = reverse ? queries.size() : count;
+  std::vector<NearestImage> out(rows);
   if (stats != nullptr) stats->candidates += std::int64_t(count) * std::int64_t(queries.size());
   if (count == 0 || queries.empty()) return out;
 
   PARTGRASP_CUDA_CHECK(cudaSetDevice(0));
-  const std::size_t per_launch = std::clamp<std::size_t>(
-      kMaxKeyBytes / (count * sizeof(Key)), 1, std::min<std::size_t>(65535, queries.size()));
+  const std::size_t per_launch = std::clamp<std::size_t>(kMaxKeyBytes / (columns * sizeof(Key)), 1,
+                                                         std::min<std::size_t>(65535, rows));
 
   // One buffer: the uploaded queries and candidates first, then per launch the results (best
   // keys, then evaluation counts: one copy back), the group leaders and the bound keys.
@@ -384,9 +405,9 @@ std::vector<NearestImage> CudaImageBank::Impl::search(std::span<const SlabImage*
   const std::size_t o_candidates = layout.add<std::int32_t>(whole_bank ? 0 : count);
   const std::size_t upload = layout.size;
   const std::size_t o_result = layout.add<Key>(2 * per_launch);
-  const unsigned groups = unsigned(flat::seed_groups(int(count)));  // pass 1's blocks a query
+  const unsigned groups = unsigned(flat::seed_groups(int(columns)));  // pass 1's blocks a row
   const std::size_t o_leaders = layout.add<Key>(options.prune ? per_launch * groups : 0);
-  const std::size_t o_keys = layout.add<Key>(options.prune ? per_launch * count : 0);
+  const std::size_t o_keys = layout.add<Key>(options.prune ? per_launch * columns : 0);
 
   std::unique_ptr<Workspace> w = take();
   const cudaStream_t s = w->stream.get();
@@ -407,13 +428,14 @@ std::vector<NearestImage> CudaImageBank::Impl::search(std::span<const SlabImage*
   flat::Search args{view_at(device, placement),
                     bank,
                     whole_bank ? nullptr : at<std::int32_t>(device, o_candidates),
-                    int(count),
+                    int(columns),
                     0,
                     options.bish.dp_compat,
-                    options.bish.both_directions};
-  for (std::size_t q0 = 0; q0 < queries.size(); q0 += per_launch) {
-    const std::size_t n = std::min(per_launch, queries.size() - q0);
-    args.query_offset = int(q0);
+                    options.bish.both_directions,
+                    reverse};
+  for (std::size_t r0 = 0; r0 < rows; r0 += per_launch) {
+    const std::size_t n = std::min(per_launch, rows - r0);
+    args.row_offset = int(r0);
     const dim3 grid(groups, unsigned(n));
     PARTGRASP_CUDA_CHECK(cudaMemsetAsync(best, 0xff, n * sizeof(Key), s));
     PARTGRASP_CUDA_CHECK(cudaMemsetAsync(evaluated, 0, n * sizeof(Key), s));
@@ -430,7 +452,7 @@ std::vector<NearestImage> CudaImageBank::Impl::search(std::span<const SlabImage*
                                          cudaMemcpyDeviceToHost, s));
     PARTGRASP_CUDA_CHECK(cudaStreamSynchronize(s));
     for (std::size_t k = 0; k < n; ++k) {
-      out[q0 + k] = {flat::key_position(host_result[k]), flat::key_value(host_result[k])};
+      out[r0 + k] = {flat::key_position(host_result[k]), flat::key_value(host_result[k])};
       if (stats != nullptr) stats->evaluated += std::int64_t(host_result[per_launch + k]);
     }
   }

@@ -40,5 +40,10 @@ std::vector<NearestImage> CudaImageBank::nearest(std::span<const SlabImage* cons
                                                  const SearchOptions&, SearchStats*) const {
   throw CudaUnavailable(kNotBuilt);
 }
+std::vector<NearestImage> CudaImageBank::nearest_queries(std::span<const SlabImage* const>,
+                                                         std::span<const std::int32_t>,
+                                                         const SearchOptions&, SearchStats*) const {
+  throw CudaUnavailable(kNotBuilt);
+}
 
 }  // namespace partgrasp

@@ -96,6 +96,51 @@ int flat_bish_lower_bound(const FlatSlabBank& tests, int t, const FlatSlabBank& 
                                 options.both_directions);
 }
 
+namespace {
+
+// The three passes of cuda_search.cu over `rows` rows of `search`, each pass over a row's columns
+// in the order `order_seed` shuffles.
+std::vector<NearestImage> run_passes(const flat::Search& search, int rows, bool prune,
+                                     std::uint64_t order_seed, SearchStats* stats) {
+  const int columns = search.count;
+  std::vector<int> order(static_cast<std::size_t>(columns));
+  std::iota(order.begin(), order.end(), 0);
+  if (order_seed != 0) std::shuffle(order.begin(), order.end(), std::mt19937_64(order_seed));
+
+  std::vector<NearestImage> out(static_cast<std::size_t>(rows));
+  std::vector<flat::Key> keys(static_cast<std::size_t>(columns));
+  std::vector<flat::Key> leaders(static_cast<std::size_t>(flat::seed_groups(columns)));
+  auto leader_of = [&](int c) -> flat::Key& { return leaders[std::size_t(c / flat::kSeedGroup)]; };
+  for (int r = 0; r < rows; ++r) {
+    if (stats != nullptr) stats->candidates += columns;
+    if (columns == 0) continue;
+    std::int64_t evaluated = 0;
+    flat::Key best = flat::kNoKey;
+    if (prune) {
+      std::fill(leaders.begin(), leaders.end(), flat::kNoKey);
+      for (const int c : order) {  // 1
+        keys[c] = search.bound_key(r, c);
+        leader_of(c) = std::min(leader_of(c), keys[c]);
+      }
+      for (const int c : order)  // 2
+        if (keys[c] == leader_of(c)) {
+          best = std::min(best, search.true_key(r, c));
+          ++evaluated;
+        }
+    }
+    for (const int c : order)  // 3
+      if (!prune || flat::needs_evaluation(keys[c], leader_of(c), best)) {
+        best = std::min(best, search.true_key(r, c));
+        ++evaluated;
+      }
+    out[r] = {flat::key_position(best), flat::key_value(best)};
+    if (stats != nullptr) stats->evaluated += evaluated;
+  }
+  return out;
+}
+
+}  // namespace
+
 std::vector<NearestImage> flat_nearest(const FlatSlabBank& queries, const FlatSlabBank& bank,
                                        const std::vector<std::int32_t>* candidates,
                                        const SearchOptions& options, std::uint64_t order_seed,
@@ -109,43 +154,26 @@ std::vector<NearestImage> flat_nearest(const FlatSlabBank& queries, const FlatSl
                             count,
                             0,
                             options.bish.dp_compat,
-                            options.bish.both_directions};
-  std::vector<int> order(static_cast<std::size_t>(count));
-  std::iota(order.begin(), order.end(), 0);
-  if (order_seed != 0) std::shuffle(order.begin(), order.end(), std::mt19937_64(order_seed));
+                            options.bish.both_directions,
+                            false};
+  return run_passes(search, queries.images(), options.prune, order_seed, stats);
+}
 
-  const int groups = flat::seed_groups(count);
-  std::vector<NearestImage> out(std::size_t(queries.images()));
-  std::vector<flat::Key> keys(static_cast<std::size_t>(count));
-  std::vector<flat::Key> leaders(static_cast<std::size_t>(groups));
-  for (int k = 0; k < queries.images(); ++k) {
-    if (stats != nullptr) stats->candidates += count;
-    if (count == 0) continue;
-    std::int64_t evaluated = 0;
-    flat::Key best = flat::kNoKey;
-    auto leader_of = [&](int p) { return leaders[std::size_t(p / flat::kSeedGroup)]; };
-    if (options.prune) {
-      std::fill(leaders.begin(), leaders.end(), flat::kNoKey);
-      for (const int p : order) {  // 1
-        keys[p] = search.bound_key(k, p);
-        flat::Key& leader = leaders[std::size_t(p / flat::kSeedGroup)];
-        leader = std::min(leader, keys[p]);
-      }
-      for (const int p : order)  // 2, in the same shuffled order of the groups' leaders
-        if (keys[p] == leader_of(p)) {
-          best = std::min(best, search.true_key(k, p));
-          ++evaluated;
-        }
-    }
-    for (const int p : order)  // 3
-      if (!options.prune || flat::needs_evaluation(keys[p], leader_of(p), best)) {
-        best = std::min(best, search.true_key(k, p));
-        ++evaluated;
-      }
-    out[k] = {flat::key_position(best), flat::key_value(best)};
-    if (stats != nullptr) stats->evaluated += evaluated;
-  }
-  return out;
+std::vector<NearestImage> flat_nearest_queries(const FlatSlabBank& queries,
+                                               const FlatSlabBank& bank,
+                                               const std::vector<std::int32_t>& candidates,
+                                               const SearchOptions& options,
+                                               std::uint64_t order_seed, SearchStats* stats) {
+  for (const std::int32_t c : candidates) check_index(bank, c, "candidate");
+  const flat::Search search{view_of(queries),
+                            view_of(bank),
+                            candidates.data(),
+                            queries.images(),
+                            0,
+                            options.bish.dp_compat,
+                            options.bish.both_directions,
+                            true};
+  return run_passes(search, int(candidates.size()), options.prune, order_seed, stats);
 }
 
 }  // namespace partgrasp

@@ -240,33 +240,39 @@ PARTGRASP_HD int key_position(Key key) {
   return int(key & 0xffffffffull);
 }
 
-// One search call: queries [query_offset, …) of `queries` against `count` candidates of `bank`.
+// One search call: the rows of a launch, each against `count` columns. A row is what the nearest
+// is sought for and its columns what it is compared with: queries against candidates of `bank`,
+// or with `reverse` candidates against queries (categorizer.cpp's reverse sum of BiSH_s). The
+// query is BiSH's first image either way, as the test image always is (spec §4).
 struct Search {
   BankView queries, bank;
   const std::int32_t* candidates;  // null: position = bank image
-  int count;                       // candidates per query
-  int query_offset;                // the first query of this launch
+  int count;                       // columns a row: candidates, or queries when `reverse`
+  int row_offset;                  // the first row of this launch
   bool compat, both_directions;
+  bool reverse;
 
   PARTGRASP_HD int image(int position) const {
     return candidates != nullptr ? candidates[position] : position;
   }
-  // Pass 1: the bound key of query k (of this launch) and the candidate at `position`.
-  PARTGRASP_HD Key bound_key(int k, int position) const {
-    return make_key(
-        pair_value<true>(queries, query_offset + k, bank, image(position), compat, both_directions),
-        position);
+  template <bool kBound>
+  PARTGRASP_HD int value(int row, int column) const {
+    const int r = row_offset + row;
+    return reverse ? pair_value<kBound>(queries, column, bank, image(r), compat, both_directions)
+                   : pair_value<kBound>(queries, r, bank, image(column), compat, both_directions);
+  }
+  // Pass 1: the bound key of `row` (of this launch) and `column`.
+  PARTGRASP_HD Key bound_key(int row, int column) const {
+    return make_key(value<true>(row, column), column);
   }
   // Passes 2 and 3: the true key.
-  PARTGRASP_HD Key true_key(int k, int position) const {
-    return make_key(pair_value<false>(queries, query_offset + k, bank, image(position), compat,
-                                      both_directions),
-                    position);
+  PARTGRASP_HD Key true_key(int row, int column) const {
+    return make_key(value<false>(row, column), column);
   }
 };
 
-// The candidates of a query fall in groups of kSeedGroup consecutive positions (one CUDA block
-// of pass 1 each). Each group's least bound key is its leader: pass 2 evaluates every leader, so
+// The columns of a row fall in groups of kSeedGroup consecutive ones (one CUDA block of pass 1
+// each). Each group's least bound key is its leader: pass 2 evaluates every leader, so
 // that pass 3 starts from the least of many true keys of pairs that bound low, not from one, and
 // has far fewer pairs left to evaluate (the counts are in docs/gpu.md).
 inline constexpr int kSeedGroup = 128;

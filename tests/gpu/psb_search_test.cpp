@@ -5,6 +5,7 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <iostream>
 #include <vector>
 
 #include "flat_bank_file.hpp"
@@ -61,6 +62,32 @@ TEST(GpuPsbSearch, CudaEqualsCpuOnPsbImages) {
                 << " pairs evaluated, " << differ << " answers differ\n";
     }
   EXPECT_GE(pairs, 10000);
+
+  // The reverse search of BiSH_s: 40 query views against every bank image, each image's nearest
+  // view by the definition (the query first, ties to the lowest).
+  const std::vector<const SlabImage*> views(queries.begin(), queries.begin() + 40);
+  std::vector<std::int32_t> all(bank.size());
+  for (std::size_t j = 0; j < bank.size(); ++j) all[j] = std::int32_t(j);
+  for (const bool compat : {true, false}) {
+    SearchOptions options;
+    options.bish = {compat, true};
+    SearchStats stats;
+    const std::vector<NearestImage> gpu = device_bank.nearest_queries(views, all, options, &stats);
+    ASSERT_EQ(gpu.size(), bank.size());
+    int differ = 0;
+    for (std::size_t j = 0; j < bank.size(); ++j) {
+      NearestImage want;
+      for (std::size_t q = 0; q < views.size(); ++q) {
+        const int value = bish(*views[q], *bank[j], options.bish);
+        if (value < want.value) want = {int(q), value};
+      }
+      differ += gpu[j].index != want.index || gpu[j].value != want.value;
+    }
+    EXPECT_EQ(differ, 0) << "compat " << compat;
+    std::cout << "[ psb ] reverse, compat " << compat << ": " << bank.size() << " images x "
+              << views.size() << " views, " << stats.evaluated << " pairs evaluated, " << differ
+              << " answers differ\n";
+  }
 }
 
 }  // namespace

@@ -126,5 +126,50 @@ TEST(CudaSearch, SubBanksGivePositionsAndTiesGoToTheFirst) {
   EXPECT_THROW(device_bank.nearest(queries, bad, options), std::invalid_argument);
 }
 
+// nearest_queries(), for BiSH_s's reverse sum: each candidate gets the query of least
+// BiSH(query, candidate), ties to the lowest query, over more queries than one seed group (128)
+// holds, with repeated queries, pruned and exhaustive: the brute-force definition.
+TEST(CudaSearch, TheReverseSearchGivesEachCandidateItsNearestQuery) {
+  SKIP_WITHOUT_GPU();
+  std::mt19937_64 rng(7);
+  const Bank bank = make_bank(rng, 500, 200);
+  const CudaImageBank device_bank(bank.entries);
+  std::vector<const SlabImage*> queries;
+  for (int q = 0; q < 300; ++q) queries.push_back(&bank.pool[rng() % bank.pool.size()]);
+  std::vector<std::int32_t> candidates;
+  for (int k = 0; k < 400; ++k) candidates.push_back(std::int32_t(rng() % 500));
+
+  for (const bool compat : {true, false})
+    for (const bool prune : {true, false}) {
+      SearchOptions options;
+      options.bish = {compat, true};
+      options.prune = prune;
+      SearchStats stats;
+      const std::vector<NearestImage> gpu =
+          device_bank.nearest_queries(queries, candidates, options, &stats);
+      ASSERT_EQ(gpu.size(), candidates.size());
+      for (std::size_t j = 0; j < candidates.size(); ++j) {
+        NearestImage want{-1, INT_MAX};
+        for (std::size_t q = 0; q < queries.size(); ++q) {
+          const int value = bish(*queries[q], *bank.entries[candidates[j]], options.bish);
+          if (value < want.value) want = {int(q), value};
+        }
+        EXPECT_EQ(gpu[j].index, want.index) << "candidate " << j << " compat " << compat;
+        EXPECT_EQ(gpu[j].value, want.value) << "candidate " << j;
+      }
+      EXPECT_EQ(stats.candidates, 300 * 400);
+      if (prune)
+        EXPECT_LT(stats.evaluated, stats.candidates);
+      else
+        EXPECT_EQ(stats.evaluated, stats.candidates);
+    }
+  const std::vector<NearestImage> no_queries =
+      device_bank.nearest_queries(std::span<const SlabImage* const>{}, candidates);
+  ASSERT_EQ(no_queries.size(), candidates.size());
+  EXPECT_EQ(no_queries[0].index, -1);
+  const std::vector<std::int32_t> bad = {500};
+  EXPECT_THROW(device_bank.nearest_queries(queries, bad), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace partgrasp

@@ -160,6 +160,51 @@ TEST(FlatBank, ThePassesOfTheCudaSearchGiveNearestImage) {
   EXPECT_THROW(flat_nearest(flat_queries, flat_bank, &bad, {}, 0), std::invalid_argument);
 }
 
+// The reverse passes (CudaImageBank::nearest_queries, for BiSH_s's reverse sum) give each
+// candidate the query of least BiSH(query, candidate), ties to the lowest query: the brute-force
+// definition, over more queries than one seed group holds and with repeated queries (ties).
+TEST(FlatBank, TheReversePassesGiveEachCandidateItsNearestQuery) {
+  std::mt19937_64 rng(41);
+  std::vector<SlabImage> pool;
+  for (int k = 0; k < 50; ++k)
+    pool.push_back(k % 2 ? test::random_slab_image(rng, 32, 12, 12, 20)
+                         : test::random_mask_slab_image(rng, 32, 10));
+  std::vector<const SlabImage*> queries, bank;
+  for (int k = 0; k < 200; ++k) queries.push_back(&pool[rng() % pool.size()]);
+  for (const SlabImage& image : pool) bank.push_back(&image);
+  std::vector<std::int32_t> candidates;
+  for (int k = 0; k < 50; ++k) candidates.push_back(std::int32_t(rng() % pool.size()));
+  const FlatSlabBank flat_queries = make_flat_bank(queries), flat_bank = make_flat_bank(bank);
+
+  for (const bool compat : {true, false})
+    for (const bool prune : {true, false})
+      for (const std::uint64_t order : {0, 1, 2}) {
+        SearchOptions options;
+        options.bish = {compat, true};
+        options.prune = prune;
+        SearchStats stats;
+        const std::vector<NearestImage> got =
+            flat_nearest_queries(flat_queries, flat_bank, candidates, options, order, &stats);
+        ASSERT_EQ(got.size(), candidates.size());
+        for (std::size_t j = 0; j < candidates.size(); ++j) {
+          NearestImage want{-1, 0};
+          for (std::size_t q = 0; q < queries.size(); ++q) {
+            const int value = bish(*queries[q], *bank[candidates[j]], options.bish);
+            if (want.index < 0 || value < want.value) want = {int(q), value};
+          }
+          ASSERT_EQ(got[j].index, want.index) << "candidate " << j << " order " << order;
+          ASSERT_EQ(got[j].value, want.value) << "candidate " << j;
+        }
+        EXPECT_EQ(stats.candidates, 200 * 50);
+        if (prune)
+          EXPECT_LT(stats.evaluated, stats.candidates / 2);
+        else
+          EXPECT_EQ(stats.evaluated, stats.candidates);
+      }
+  const std::vector<std::int32_t> bad = {-1};
+  EXPECT_THROW(flat_nearest_queries(flat_queries, flat_bank, bad, {}, 0), std::invalid_argument);
+}
+
 TEST(FlatBank, BadImagesAreRefused) {
   std::mt19937_64 rng(3);
   const SlabImage good = test::random_slab_image(rng, 16, 3, 3);

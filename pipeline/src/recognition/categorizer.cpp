@@ -92,9 +92,20 @@ Categorization categorize(const PartDataset& ds, const TestViews& test,
   }
   if (options.distance == SetDistance::symmetric) {
     std::vector<std::int64_t> reverse(categories, 0), evaluated(categories, 0);
-    tbb::parallel_for(0, categories, [&](int c) {
-      reverse[c] = reverse_sum(test.slabs, banks[c], search.bish, options.prune, evaluated[c]);
-    });
+    if (options.device == SearchDevice::cuda) {
+      // Each bank image's nearest view, one category per call; the same sums as reverse_sum().
+      for (int c = 0; c < categories; ++c) {
+        SearchStats s;
+        for (const NearestImage& hit :
+             nearest_views_on_gpu(ds, test.slabs, bank_ids[c], search, &s, "categorize"))
+          reverse[c] += hit.value;
+        evaluated[c] = s.evaluated;
+      }
+    } else {
+      tbb::parallel_for(0, categories, [&](int c) {
+        reverse[c] = reverse_sum(test.slabs, banks[c], search.bish, options.prune, evaluated[c]);
+      });
+    }
     for (int c = 0; c < categories; ++c) {
       out.scores[c] = std::min(out.scores[c], reverse[c]);  // eq. (3)
       out.pairs_considered += std::int64_t(banks[c].size()) * views;

@@ -31,19 +31,43 @@ const CudaImageBank& gpu_images(const PartDataset& dataset) {
   return *bank;
 }
 
+namespace {
+
+// `search`(bank, query pointers) on the dataset's GPU images, CudaUnavailable turned into
+// Unavailable naming `who`.
+template <typename Search>
+std::vector<NearestImage> on_gpu(const PartDataset& dataset, std::span<const SlabImage> views,
+                                 const char* who, const Search& search) {
+  std::vector<const SlabImage*> queries;
+  queries.reserve(views.size());
+  for (const SlabImage& view : views) queries.push_back(&view);
+  try {
+    return search(gpu_images(dataset), queries);
+  } catch (const CudaUnavailable& e) {
+    throw Unavailable(std::string(who) + ": " + e.what());
+  }
+}
+
+}  // namespace
+
 std::vector<NearestImage> nearest_on_gpu(const PartDataset& dataset,
                                          std::span<const SlabImage> views,
                                          std::span<const std::int32_t> ids,
                                          const SearchOptions& options, SearchStats* stats,
                                          const char* who) {
-  std::vector<const SlabImage*> queries;
-  queries.reserve(views.size());
-  for (const SlabImage& view : views) queries.push_back(&view);
-  try {
-    return gpu_images(dataset).nearest(queries, ids, options, stats);
-  } catch (const CudaUnavailable& e) {
-    throw Unavailable(std::string(who) + ": " + e.what());
-  }
+  return on_gpu(dataset, views, who, [&](const CudaImageBank& bank, const auto& queries) {
+    return bank.nearest(queries, ids, options, stats);
+  });
+}
+
+std::vector<NearestImage> nearest_views_on_gpu(const PartDataset& dataset,
+                                               std::span<const SlabImage> views,
+                                               std::span<const std::int32_t> ids,
+                                               const SearchOptions& options, SearchStats* stats,
+                                               const char* who) {
+  return on_gpu(dataset, views, who, [&](const CudaImageBank& bank, const auto& queries) {
+    return bank.nearest_queries(queries, ids, options, stats);
+  });
 }
 
 SearchDevice usable_search_device(SearchDevice requested, std::string* note) {

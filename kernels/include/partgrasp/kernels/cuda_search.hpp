@@ -75,6 +75,15 @@ class CudaImageBank {
                                     const SearchOptions& options = {},
                                     SearchStats* stats = nullptr) const;
 
+  // The reverse search, for the reverse sum of BiSH_s (eq. (3)): for every candidate j, the query
+  // q of least BiSH(*queries[q], bank image candidates[j]) — the query still BiSH's first image —
+  // ties to the lowest q. out[j].index is a position in `queries`; out has candidates.size()
+  // entries. Pruned as nearest() is (options.prune), with the same exact answer as exhaustion.
+  std::vector<NearestImage> nearest_queries(std::span<const SlabImage* const> queries,
+                                            std::span<const std::int32_t> candidates,
+                                            const SearchOptions& options = {},
+                                            SearchStats* stats = nullptr) const;
+
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;

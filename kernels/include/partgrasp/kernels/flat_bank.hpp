@@ -55,5 +55,12 @@ std::vector<NearestImage> flat_nearest(const FlatSlabBank& queries, const FlatSl
                                        const std::vector<std::int32_t>* candidates,
                                        const SearchOptions& options, std::uint64_t order_seed,
                                        SearchStats* stats = nullptr);
+// The same passes for CudaImageBank::nearest_queries(): the nearest query of each candidate.
+std::vector<NearestImage> flat_nearest_queries(const FlatSlabBank& queries,
+                                               const FlatSlabBank& bank,
+                                               const std::vector<std::int32_t>& candidates,
+                                               const SearchOptions& options,
+                                               std::uint64_t order_seed,
+                                               SearchStats* stats = nullptr);
 
 }  // namespace partgrasp

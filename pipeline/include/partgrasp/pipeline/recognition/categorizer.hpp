@@ -27,8 +27,7 @@ struct CategorizeOptions {
   SetDistance distance = SetDistance::oneway;
   bool all_images = false;  // compare against every image of a category, not its prototypes
   bool prune = true;        // exact lower-bound pruning (spec §8.2); false = exhaustive
-  // Where the one-way searches run; the same scores either way. The reverse sum of `symmetric`
-  // stays on the CPU.
+  // Where the searches run, the reverse sum of `symmetric` included; the same scores either way.
   SearchDevice device = SearchDevice::cpu;
 };
 

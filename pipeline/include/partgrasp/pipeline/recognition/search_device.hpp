@@ -33,6 +33,14 @@ std::vector<NearestImage> nearest_on_gpu(const PartDataset& dataset,
                                          const SearchOptions& options, SearchStats* stats,
                                          const char* who);
 
+// The reverse search (CudaImageBank::nearest_queries): for each dataset image of `ids`, the view
+// of least BiSH(view, image); out[j].index is a position in `views`. Throws as nearest_on_gpu.
+std::vector<NearestImage> nearest_views_on_gpu(const PartDataset& dataset,
+                                               std::span<const SlabImage> views,
+                                               std::span<const std::int32_t> ids,
+                                               const SearchOptions& options, SearchStats* stats,
+                                               const char* who);
+
 // For callers that fall back: `requested`, or cpu when it is cuda and the GPU path cannot run
 // here, with *note (when given) saying why: "cuda unavailable (REASON); searching on the CPU".
 SearchDevice usable_search_device(SearchDevice requested, std::string* note = nullptr);
