@@ -83,13 +83,13 @@ __device__ inline Key warp_min(Key key) {
 // In every pass blockIdx.y is the row of the launch (flat::Search) and x runs over its columns.
 
 // Pass 1: the bound key of every pair, and the least of each block's: its group's leader
-// (flat::kSeedGroup columns a block).
+// (flat::kSeedGroup columns a block; kNoKey for a block past a short sub-bank's end).
 __global__ void bound_keys(flat::Search a, Key* keys, Key* leaders) {
   __shared__ Key warp_least[flat::kSeedGroup / 32];
   const int column = int(blockIdx.x * blockDim.x + threadIdx.x);
   const int row = int(blockIdx.y);
   Key key = kNoKey;
-  if (column < a.count) {
+  if (column < a.columns(row)) {
     key = a.bound_key(row, column);
     keys[std::size_t(row) * a.count + column] = key;
   }
@@ -107,10 +107,9 @@ __global__ void seed_best(flat::Search a, int groups, const Key* leaders, Key* b
                           unsigned long long* evaluated) {
   const int group = int(blockIdx.x * blockDim.x + threadIdx.x);
   const int row = int(blockIdx.y);
-  const bool run = group < groups;
-  if (run)
-    atomicMin(&best[row],
-              a.true_key(row, flat::key_position(leaders[std::size_t(row) * groups + group])));
+  const Key leader = group < groups ? leaders[std::size_t(row) * groups + group] : kNoKey;
+  const bool run = leader != kNoKey;
+  if (run) atomicMin(&best[row], a.true_key(row, flat::key_position(leader)));
   const unsigned lanes = __ballot_sync(0xffffffffu, run);
   if ((threadIdx.x & 31) == 0 && lanes != 0)
     atomicAdd(&evaluated[row], (unsigned long long)__popc(lanes));
@@ -121,7 +120,7 @@ __global__ void evaluate(flat::Search a, const Key* keys, const Key* leaders, Ke
                          unsigned long long* evaluated) {
   const int column = int(blockIdx.x * blockDim.x + threadIdx.x);
   const int row = int(blockIdx.y);
-  bool run = column < a.count;
+  bool run = column < a.columns(row);
   if (run && keys != nullptr)
     run = flat::needs_evaluation(keys[std::size_t(row) * a.count + column],
                                  leaders[std::size_t(row) * gridDim.x + blockIdx.x],
@@ -315,12 +314,16 @@ struct CudaImageBank::Impl {
     pool.push_back(std::move(w));
   }
 
-  // candidates == null: the whole bank (count = images). `reverse`: the nearest query of each
-  // candidate (flat::Search).
-  std::vector<NearestImage> search(std::span<const SlabImage* const> queries,
-                                   const std::int32_t* candidates, std::size_t count,
-                                   const SearchOptions& options, SearchStats* stats,
-                                   bool reverse) const;
+  // What one call searches, in the forms of flat::Search.
+  struct Request {
+    std::span<const SlabImage* const> queries;
+    const std::int32_t* candidates;           // null: the whole bank
+    std::size_t count;                        // candidates
+    std::span<const std::int32_t> sub_banks;  // empty: one bank; else S + 1 offsets
+    bool reverse;                             // the nearest query of each candidate
+  };
+  std::vector<NearestImage> search(const Request& request, const SearchOptions& options,
+                                   SearchStats* stats) const;
   // `candidates` checked against the bank (a null pointer means "the whole bank" to search()).
   const std::int32_t* checked(std::span<const std::int32_t> candidates) const;
 };
@@ -347,23 +350,32 @@ std::size_t CudaImageBank::device_bytes() const {
 std::vector<NearestImage> CudaImageBank::nearest(std::span<const SlabImage* const> queries,
                                                  const SearchOptions& options,
                                                  SearchStats* stats) const {
-  return impl_->search(queries, nullptr, std::size_t(impl_->images), options, stats, false);
+  return impl_->search({queries, nullptr, std::size_t(impl_->images), {}, false}, options, stats);
 }
 
 std::vector<NearestImage> CudaImageBank::nearest(std::span<const SlabImage* const> queries,
                                                  std::span<const std::int32_t> candidates,
                                                  const SearchOptions& options,
                                                  SearchStats* stats) const {
-  return impl_->search(queries, impl_->checked(candidates), candidates.size(), options, stats,
-                       false);
+  return impl_->search({queries, impl_->checked(candidates), candidates.size(), {}, false}, options,
+                       stats);
+}
+
+std::vector<NearestImage> CudaImageBank::nearest_per_sub_bank(
+    std::span<const SlabImage* const> queries, std::span<const std::int32_t> candidates,
+    std::span<const std::int32_t> sub_banks, const SearchOptions& options,
+    SearchStats* stats) const {
+  check_sub_banks(sub_banks, candidates.size(), "cuda search");
+  return impl_->search({queries, impl_->checked(candidates), candidates.size(), sub_banks, false},
+                       options, stats);
 }
 
 std::vector<NearestImage> CudaImageBank::nearest_queries(std::span<const SlabImage* const> queries,
                                                          std::span<const std::int32_t> candidates,
                                                          const SearchOptions& options,
                                                          SearchStats* stats) const {
-  return impl_->search(queries, impl_->checked(candidates), candidates.size(), options, stats,
-                       true);
+  return impl_->search({queries, impl_->checked(candidates), candidates.size(), {}, true}, options,
+                       stats);
 }
 
 const std::int32_t* CudaImageBank::Impl::checked(std::span<const std::int32_t> candidates) const {
@@ -377,32 +389,42 @@ const std::int32_t* CudaImageBank::Impl::checked(std::span<const std::int32_t> c
   return candidates.empty() ? &kNone : candidates.data();
 }
 
-std::vector<NearestImage> CudaImageBank::Impl::search(std::span<const SlabImage* const> queries,
-                                                      const std::int32_t* candidates,
-                                                      std::size_t count,
+std::vector<NearestImage> CudaImageBank::Impl::search(const Request& request,
                                                       const SearchOptions& options,
-                                                      SearchStats* stats, bool reverse) const {
-  const bool whole_bank = candidates == nullptr;
+                                                      SearchStats* stats) const {
+  const std::span<const SlabImage* const> queries = request.queries;
+  const std::size_t count = request.count;
+  const bool whole_bank = request.candidates == nullptr;
   if (count > std::size_t(INT_MAX) || queries.size() > std::size_t(INT_MAX))
     throw std::invalid_argument("cuda search: " + std::to_string(count) + " candidates and " +
                                 std::to_string(queries.size()) + " queries, at most INT_MAX each");
-  const FlatSlabBank flat_queries = make_flat_bank(queries);
-  // Rows are what the nearest is sought for; each is compared with all its columns.
-  const std::size_t rows = reverse ? count : queries.size();
-  const std::size_t columns = reverse ? queries.size() : count;
+  // Rows are what the nearest is sought for; each is compared with its columns (flat::Search).
+  const std::size_t sub_banks = request.sub_banks.empty() ? 1 : request.sub_banks.size() - 1;
+  std::size_t columns = request.reverse ? queries.size() : count;
+  if (!request.sub_banks.empty()) {
+    columns = 0;
+    for (std::size_t b = 0; b < sub_banks; ++b)
+      columns = std::max(columns, std::size_t(request.sub_banks[b + 1] - request.sub_banks[b]));
+  }
+  const std::size_t rows = request.reverse ? count : sub_banks * queries.size();
+  if (rows > std::size_t(INT_MAX))
+    throw std::invalid_argument("cuda search: " + std::to_string(rows) + " rows, at most INT_MAX");
   std::vector<NearestImage> out(rows);
   if (stats != nullptr) stats->candidates += std::int64_t(count) * std::int64_t(queries.size());
-  if (count == 0 || queries.empty()) return out;
+  if (rows == 0 || columns == 0) return out;
 
+  const FlatSlabBank flat_queries = make_flat_bank(queries);
   PARTGRASP_CUDA_CHECK(cudaSetDevice(0));
   const std::size_t per_launch = std::clamp<std::size_t>(kMaxKeyBytes / (columns * sizeof(Key)), 1,
                                                          std::min<std::size_t>(65535, rows));
 
-  // One buffer: the uploaded queries and candidates first, then per launch the results (best
-  // keys, then evaluation counts: one copy back), the group leaders and the bound keys.
+  // One buffer: the uploaded queries, candidates and sub-bank offsets first, then per launch the
+  // results (best keys, then evaluation counts: one copy back), the group leaders and the bound
+  // keys.
   Layout layout;
   const Placement placement = place(flat_queries, layout);
   const std::size_t o_candidates = layout.add<std::int32_t>(whole_bank ? 0 : count);
+  const std::size_t o_sub_banks = layout.add<std::int32_t>(request.sub_banks.size());
   const std::size_t upload = layout.size;
   const std::size_t o_result = layout.add<Key>(2 * per_launch);
   const unsigned groups = unsigned(flat::seed_groups(int(columns)));  // pass 1's blocks a row
@@ -415,7 +437,10 @@ std::vector<NearestImage> CudaImageBank::Impl::search(std::span<const SlabImage*
   w->staging.resize(upload);
   stage(flat_queries, placement, w->staging.data());
   if (!whole_bank)
-    std::memcpy(w->staging.data() + o_candidates, candidates, count * sizeof(std::int32_t));
+    std::memcpy(w->staging.data() + o_candidates, request.candidates, count * sizeof(std::int32_t));
+  if (!request.sub_banks.empty())
+    std::memcpy(w->staging.data() + o_sub_banks, request.sub_banks.data(),
+                request.sub_banks.size() * sizeof(std::int32_t));
   PARTGRASP_CUDA_CHECK(
       cudaMemcpyAsync(device, w->staging.data(), upload, cudaMemcpyHostToDevice, s));
 
@@ -428,11 +453,13 @@ std::vector<NearestImage> CudaImageBank::Impl::search(std::span<const SlabImage*
   flat::Search args{view_at(device, placement),
                     bank,
                     whole_bank ? nullptr : at<std::int32_t>(device, o_candidates),
+                    request.sub_banks.empty() ? nullptr : at<std::int32_t>(device, o_sub_banks),
                     int(columns),
+                    int(queries.size()),
                     0,
                     options.bish.dp_compat,
                     options.bish.both_directions,
-                    reverse};
+                    request.reverse};
   for (std::size_t r0 = 0; r0 < rows; r0 += per_launch) {
     const std::size_t n = std::min(per_launch, rows - r0);
     args.row_offset = int(r0);
@@ -452,7 +479,9 @@ std::vector<NearestImage> CudaImageBank::Impl::search(std::span<const SlabImage*
                                          cudaMemcpyDeviceToHost, s));
     PARTGRASP_CUDA_CHECK(cudaStreamSynchronize(s));
     for (std::size_t k = 0; k < n; ++k) {
-      out[r0 + k] = {flat::key_position(host_result[k]), flat::key_value(host_result[k])};
+      // No key: an empty sub-bank, which nearest_image() answers with {-1, INT_MAX}.
+      if (host_result[k] != kNoKey)
+        out[r0 + k] = {flat::key_position(host_result[k]), flat::key_value(host_result[k])};
       if (stats != nullptr) stats->evaluated += std::int64_t(host_result[per_launch + k]);
     }
   }

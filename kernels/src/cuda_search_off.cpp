@@ -40,6 +40,13 @@ std::vector<NearestImage> CudaImageBank::nearest(std::span<const SlabImage* cons
                                                  const SearchOptions&, SearchStats*) const {
   throw CudaUnavailable(kNotBuilt);
 }
+std::vector<NearestImage> CudaImageBank::nearest_per_sub_bank(std::span<const SlabImage* const>,
+                                                              std::span<const std::int32_t>,
+                                                              std::span<const std::int32_t>,
+                                                              const SearchOptions&,
+                                                              SearchStats*) const {
+  throw CudaUnavailable(kNotBuilt);
+}
 std::vector<NearestImage> CudaImageBank::nearest_queries(std::span<const SlabImage* const>,
                                                          std::span<const std::int32_t>,
                                                          const SearchOptions&, SearchStats*) const {

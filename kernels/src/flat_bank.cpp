@@ -102,44 +102,71 @@ namespace {
 // in the order `order_seed` shuffles.
 std::vector<NearestImage> run_passes(const flat::Search& search, int rows, bool prune,
                                      std::uint64_t order_seed, SearchStats* stats) {
-  const int columns = search.count;
-  std::vector<int> order(static_cast<std::size_t>(columns));
+  std::vector<int> order(static_cast<std::size_t>(search.count));
   std::iota(order.begin(), order.end(), 0);
   if (order_seed != 0) std::shuffle(order.begin(), order.end(), std::mt19937_64(order_seed));
 
   std::vector<NearestImage> out(static_cast<std::size_t>(rows));
-  std::vector<flat::Key> keys(static_cast<std::size_t>(columns));
-  std::vector<flat::Key> leaders(static_cast<std::size_t>(flat::seed_groups(columns)));
+  std::vector<flat::Key> keys(static_cast<std::size_t>(search.count));
+  std::vector<flat::Key> leaders(static_cast<std::size_t>(flat::seed_groups(search.count)));
   auto leader_of = [&](int c) -> flat::Key& { return leaders[std::size_t(c / flat::kSeedGroup)]; };
   for (int r = 0; r < rows; ++r) {
+    const int columns = search.columns(r);
     if (stats != nullptr) stats->candidates += columns;
-    if (columns == 0) continue;
     std::int64_t evaluated = 0;
     flat::Key best = flat::kNoKey;
     if (prune) {
       std::fill(leaders.begin(), leaders.end(), flat::kNoKey);
-      for (const int c : order) {  // 1
-        keys[c] = search.bound_key(r, c);
-        leader_of(c) = std::min(leader_of(c), keys[c]);
-      }
+      for (const int c : order)  // 1
+        if (c < columns) {
+          keys[c] = search.bound_key(r, c);
+          leader_of(c) = std::min(leader_of(c), keys[c]);
+        }
       for (const int c : order)  // 2
-        if (keys[c] == leader_of(c)) {
+        if (c < columns && keys[c] == leader_of(c)) {
           best = std::min(best, search.true_key(r, c));
           ++evaluated;
         }
     }
     for (const int c : order)  // 3
-      if (!prune || flat::needs_evaluation(keys[c], leader_of(c), best)) {
+      if (c < columns && (!prune || flat::needs_evaluation(keys[c], leader_of(c), best))) {
         best = std::min(best, search.true_key(r, c));
         ++evaluated;
       }
-    out[r] = {flat::key_position(best), flat::key_value(best)};
+    if (best != flat::kNoKey) out[r] = {flat::key_position(best), flat::key_value(best)};
     if (stats != nullptr) stats->evaluated += evaluated;
   }
   return out;
 }
 
+flat::Search make_search(const FlatSlabBank& queries, const FlatSlabBank& bank,
+                         const std::int32_t* candidates, const std::int32_t* sub_banks, int count,
+                         const SearchOptions& options, bool reverse) {
+  return {view_of(queries),
+          view_of(bank),
+          candidates,
+          sub_banks,
+          count,
+          queries.images(),
+          0,
+          options.bish.dp_compat,
+          options.bish.both_directions,
+          reverse};
+}
+
 }  // namespace
+
+void check_sub_banks(std::span<const std::int32_t> sub_banks, std::size_t candidates,
+                     const char* who) {
+  if (sub_banks.empty() || sub_banks.front() != 0 || std::size_t(sub_banks.back()) != candidates)
+    throw std::invalid_argument(std::string(who) + ": sub-bank offsets must run from 0 to " +
+                                std::to_string(candidates) + " (the candidates)");
+  for (std::size_t s = 0; s + 1 < sub_banks.size(); ++s)
+    if (sub_banks[s + 1] < sub_banks[s])
+      throw std::invalid_argument(std::string(who) + ": sub-bank " + std::to_string(s) +
+                                  " ends at " + std::to_string(sub_banks[s + 1]) +
+                                  " before it begins at " + std::to_string(sub_banks[s]));
+}
 
 std::vector<NearestImage> flat_nearest(const FlatSlabBank& queries, const FlatSlabBank& bank,
                                        const std::vector<std::int32_t>* candidates,
@@ -148,15 +175,27 @@ std::vector<NearestImage> flat_nearest(const FlatSlabBank& queries, const FlatSl
   const int count = candidates != nullptr ? int(candidates->size()) : bank.images();
   if (candidates != nullptr)
     for (const std::int32_t c : *candidates) check_index(bank, c, "candidate");
-  const flat::Search search{view_of(queries),
-                            view_of(bank),
-                            candidates != nullptr ? candidates->data() : nullptr,
-                            count,
-                            0,
-                            options.bish.dp_compat,
-                            options.bish.both_directions,
-                            false};
+  const flat::Search search =
+      make_search(queries, bank, candidates != nullptr ? candidates->data() : nullptr, nullptr,
+                  count, options, false);
   return run_passes(search, queries.images(), options.prune, order_seed, stats);
+}
+
+std::vector<NearestImage> flat_nearest_per_sub_bank(const FlatSlabBank& queries,
+                                                    const FlatSlabBank& bank,
+                                                    const std::vector<std::int32_t>& candidates,
+                                                    const std::vector<std::int32_t>& sub_banks,
+                                                    const SearchOptions& options,
+                                                    std::uint64_t order_seed, SearchStats* stats) {
+  for (const std::int32_t c : candidates) check_index(bank, c, "candidate");
+  check_sub_banks(sub_banks, candidates.size(), "flat search");
+  int most = 0;
+  for (std::size_t s = 0; s + 1 < sub_banks.size(); ++s)
+    most = std::max(most, sub_banks[s + 1] - sub_banks[s]);
+  const flat::Search search =
+      make_search(queries, bank, candidates.data(), sub_banks.data(), most, options, false);
+  return run_passes(search, int(sub_banks.size() - 1) * queries.images(), options.prune, order_seed,
+                    stats);
 }
 
 std::vector<NearestImage> flat_nearest_queries(const FlatSlabBank& queries,
@@ -165,14 +204,8 @@ std::vector<NearestImage> flat_nearest_queries(const FlatSlabBank& queries,
                                                const SearchOptions& options,
                                                std::uint64_t order_seed, SearchStats* stats) {
   for (const std::int32_t c : candidates) check_index(bank, c, "candidate");
-  const flat::Search search{view_of(queries),
-                            view_of(bank),
-                            candidates.data(),
-                            queries.images(),
-                            0,
-                            options.bish.dp_compat,
-                            options.bish.both_directions,
-                            true};
+  const flat::Search search =
+      make_search(queries, bank, candidates.data(), nullptr, queries.images(), options, true);
   return run_passes(search, int(candidates.size()), options.prune, order_seed, stats);
 }
 

@@ -240,28 +240,44 @@ PARTGRASP_HD int key_position(Key key) {
   return int(key & 0xffffffffull);
 }
 
-// One search call: the rows of a launch, each against `count` columns. A row is what the nearest
-// is sought for and its columns what it is compared with: queries against candidates of `bank`,
-// or with `reverse` candidates against queries (categorizer.cpp's reverse sum of BiSH_s). The
-// query is BiSH's first image either way, as the test image always is (spec §4).
+// One search call: the rows of a launch, each against its columns. A row is what the nearest is
+// sought for and its columns what it is compared with:
+// - queries against candidates of `bank`: row q, columns the candidates;
+// - the same with sub-banks (`sub_banks` not null): row s · query_count + q is query q against
+//   sub-bank s, whose columns are candidates [sub_banks[s], sub_banks[s + 1]);
+// - `reverse`, candidates against queries (the reverse sum of BiSH_s): row j, columns the queries.
+// The query is BiSH's first image in every case, as the test image always is (spec §4).
 struct Search {
   BankView queries, bank;
   const std::int32_t* candidates;  // null: position = bank image
-  int count;                       // columns a row: candidates, or queries when `reverse`
-  int row_offset;                  // the first row of this launch
+  const std::int32_t* sub_banks;   // null: one bank of `count` candidates
+  int count;        // columns a row: candidates, the most of a sub-bank's, or queries (`reverse`)
+  int query_count;  // queries in the call
+  int row_offset;   // the first row of this launch
   bool compat, both_directions;
   bool reverse;
 
   PARTGRASP_HD int image(int position) const {
     return candidates != nullptr ? candidates[position] : position;
   }
+  // The first candidate of a row's columns, and how many columns it has.
+  PARTGRASP_HD int first_column(int row) const {
+    return sub_banks != nullptr ? sub_banks[(row_offset + row) / query_count] : 0;
+  }
+  PARTGRASP_HD int columns(int row) const {
+    if (sub_banks == nullptr) return count;
+    const int s = (row_offset + row) / query_count;
+    return sub_banks[s + 1] - sub_banks[s];
+  }
   template <bool kBound>
   PARTGRASP_HD int value(int row, int column) const {
     const int r = row_offset + row;
-    return reverse ? pair_value<kBound>(queries, column, bank, image(r), compat, both_directions)
-                   : pair_value<kBound>(queries, r, bank, image(column), compat, both_directions);
+    if (reverse)
+      return pair_value<kBound>(queries, column, bank, image(r), compat, both_directions);
+    return pair_value<kBound>(queries, r % query_count, bank, image(first_column(row) + column),
+                              compat, both_directions);
   }
-  // Pass 1: the bound key of `row` (of this launch) and `column`.
+  // Pass 1: the bound key of `row` (of this launch) and `column` (< columns(row)).
   PARTGRASP_HD Key bound_key(int row, int column) const {
     return make_key(value<true>(row, column), column);
   }

@@ -126,6 +126,46 @@ TEST(CudaSearch, SubBanksGivePositionsAndTiesGoToTheFirst) {
   EXPECT_THROW(device_bank.nearest(queries, bad, options), std::invalid_argument);
 }
 
+// nearest_per_sub_bank(), categorisation's one call: every (sub-bank, query) is nearest_image()
+// over that sub-bank, for sub-banks longer and shorter than a block, and an empty one.
+TEST(CudaSearch, SubBanksInOneCallGiveNearestImageInEach) {
+  SKIP_WITHOUT_GPU();
+  std::mt19937_64 rng(12);
+  const Bank bank = make_bank(rng, 700, 300);
+  const CudaImageBank device_bank(bank.entries);
+  std::vector<const SlabImage*> queries;
+  for (int q = 0; q < 30; ++q) queries.push_back(bank.entries[rng() % 700]);
+  const std::vector<int> sizes = {400, 0, 129, 3, 700};
+  std::vector<std::int32_t> candidates, sub_banks = {0};
+  for (const int size : sizes) {
+    for (int k = 0; k < size; ++k) candidates.push_back(std::int32_t(rng() % 700));
+    sub_banks.push_back(std::int32_t(candidates.size()));
+  }
+  for (const bool compat : {true, false})
+    for (const bool prune : {true, false}) {
+      SearchOptions options;
+      options.bish = {compat, true};
+      options.prune = prune;
+      SearchStats stats;
+      const std::vector<NearestImage> gpu =
+          device_bank.nearest_per_sub_bank(queries, candidates, sub_banks, options, &stats);
+      ASSERT_EQ(gpu.size(), sizes.size() * queries.size());
+      for (std::size_t b = 0; b < sizes.size(); ++b) {
+        std::vector<const SlabImage*> sub;
+        for (std::int32_t j = sub_banks[b]; j < sub_banks[b + 1]; ++j)
+          sub.push_back(bank.entries[candidates[j]]);
+        for (std::size_t q = 0; q < queries.size(); ++q) {
+          const NearestImage cpu = nearest_image(*queries[q], sub, options);
+          EXPECT_EQ(gpu[b * queries.size() + q].index, cpu.index) << "sub-bank " << b;
+          EXPECT_EQ(gpu[b * queries.size() + q].value, cpu.value) << "sub-bank " << b;
+        }
+      }
+      EXPECT_EQ(stats.candidates, std::int64_t(candidates.size() * queries.size()));
+    }
+  const std::vector<std::int32_t> bad = {0, 5};
+  EXPECT_THROW(device_bank.nearest_per_sub_bank(queries, candidates, bad), std::invalid_argument);
+}
+
 // nearest_queries(), for BiSH_s's reverse sum: each candidate gets the query of least
 // BiSH(query, candidate), ties to the lowest query, over more queries than one seed group (128)
 // holds, with repeated queries, pruned and exhaustive: the brute-force definition.

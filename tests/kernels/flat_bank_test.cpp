@@ -160,6 +160,59 @@ TEST(FlatBank, ThePassesOfTheCudaSearchGiveNearestImage) {
   EXPECT_THROW(flat_nearest(flat_queries, flat_bank, &bad, {}, 0), std::invalid_argument);
 }
 
+// The passes over sub-banks (CudaImageBank::nearest_per_sub_bank, categorisation's one call):
+// each (sub-bank, query) gets nearest_image() over that sub-bank alone. The sub-banks are of
+// unequal sizes, one longer than a seed group (128), one empty, with repeats across them.
+TEST(FlatBank, ThePassesOverSubBanksGiveNearestImageInEach) {
+  std::mt19937_64 rng(53);
+  std::vector<SlabImage> pool;
+  for (int k = 0; k < 80; ++k)
+    pool.push_back(k % 2 ? test::random_slab_image(rng, 32, 12, 12, 20)
+                         : test::random_mask_slab_image(rng, 32, 10));
+  std::vector<const SlabImage*> bank, queries;
+  for (const SlabImage& image : pool) bank.push_back(&image);
+  for (int k = 0; k < 7; ++k) queries.push_back(&pool[rng() % pool.size()]);
+  const std::vector<int> sizes = {300, 5, 0, 130, 1};
+  std::vector<std::int32_t> candidates, sub_banks = {0};
+  for (const int size : sizes) {
+    for (int k = 0; k < size; ++k) candidates.push_back(std::int32_t(rng() % pool.size()));
+    sub_banks.push_back(std::int32_t(candidates.size()));
+  }
+  const FlatSlabBank flat_queries = make_flat_bank(queries), flat_bank = make_flat_bank(bank);
+
+  for (const bool compat : {true, false})
+    for (const bool prune : {true, false})
+      for (const std::uint64_t order : {0, 5}) {
+        SearchOptions options;
+        options.bish = {compat, true};
+        options.prune = prune;
+        SearchStats stats;
+        const std::vector<NearestImage> got = flat_nearest_per_sub_bank(
+            flat_queries, flat_bank, candidates, sub_banks, options, order, &stats);
+        ASSERT_EQ(got.size(), sizes.size() * queries.size());
+        for (std::size_t b = 0; b < sizes.size(); ++b) {
+          std::vector<const SlabImage*> sub;
+          for (std::int32_t j = sub_banks[b]; j < sub_banks[b + 1]; ++j)
+            sub.push_back(bank[candidates[j]]);
+          for (std::size_t q = 0; q < queries.size(); ++q) {
+            const NearestImage want = nearest_image(*queries[q], sub, options);
+            const NearestImage& have = got[b * queries.size() + q];
+            ASSERT_EQ(have.index, want.index) << "sub-bank " << b << " query " << q;
+            ASSERT_EQ(have.value, want.value) << "sub-bank " << b << " query " << q;
+          }
+        }
+        EXPECT_EQ(stats.candidates, std::int64_t(candidates.size() * queries.size()));
+        if (!prune) {
+          EXPECT_EQ(stats.evaluated, stats.candidates);
+        }
+      }
+  EXPECT_THROW(check_sub_banks(std::vector<std::int32_t>{0, 3}, 4, "t"), std::invalid_argument);
+  EXPECT_THROW(check_sub_banks(std::vector<std::int32_t>{0, 3, 2, 4}, 4, "t"),
+               std::invalid_argument);
+  EXPECT_THROW(check_sub_banks(std::vector<std::int32_t>{}, 0, "t"), std::invalid_argument);
+  EXPECT_NO_THROW(check_sub_banks(std::vector<std::int32_t>{0, 0, 4}, 4, "t"));
+}
+
 // The reverse passes (CudaImageBank::nearest_queries, for BiSH_s's reverse sum) give each
 // candidate the query of least BiSH(query, candidate), ties to the lowest query: the brute-force
 // definition, over more queries than one seed group holds and with repeated queries (ties).

@@ -67,13 +67,17 @@ Categorization categorize(const PartDataset& ds, const TestViews& test,
   const int views = int(test.slabs.size());
   std::vector<std::int64_t> nearest(std::size_t(categories) * views, 0);
   std::vector<SearchStats> stats(std::size_t(categories) * views);
+  // On the GPU, all categories' banks in one list, category c's entries [sub_banks[c],
+  // sub_banks[c + 1]): one call for the one-way sums, one for the reverse sums.
+  std::vector<std::int32_t> all_ids, sub_banks = {0};
   if (options.device == SearchDevice::cuda) {
-    // Every view against one category's bank per call; the same values as the CPU search.
     for (int c = 0; c < categories; ++c) {
-      const std::vector<NearestImage> hits = nearest_on_gpu(
-          ds, test.slabs, bank_ids[c], search, &stats[std::size_t(c) * views], "categorize");
-      for (int k = 0; k < views; ++k) nearest[std::size_t(c) * views + k] = hits[k].value;
+      all_ids.insert(all_ids.end(), bank_ids[c].begin(), bank_ids[c].end());
+      sub_banks.push_back(std::int32_t(all_ids.size()));
     }
+    const std::vector<NearestImage> hits = nearest_per_sub_bank_on_gpu(
+        ds, test.slabs, all_ids, sub_banks, search, &stats[0], "categorize");
+    for (std::size_t cv = 0; cv < nearest.size(); ++cv) nearest[cv] = hits[cv].value;
   } else {
     tbb::parallel_for(0, categories * views, [&](int cv) {
       const int c = cv / views, k = cv % views;
@@ -93,14 +97,13 @@ Categorization categorize(const PartDataset& ds, const TestViews& test,
   if (options.distance == SetDistance::symmetric) {
     std::vector<std::int64_t> reverse(categories, 0), evaluated(categories, 0);
     if (options.device == SearchDevice::cuda) {
-      // Each bank image's nearest view, one category per call; the same sums as reverse_sum().
-      for (int c = 0; c < categories; ++c) {
-        SearchStats s;
-        for (const NearestImage& hit :
-             nearest_views_on_gpu(ds, test.slabs, bank_ids[c], search, &s, "categorize"))
-          reverse[c] += hit.value;
-        evaluated[c] = s.evaluated;
-      }
+      // Each bank image's nearest view; the same sums as reverse_sum().
+      SearchStats s;
+      const std::vector<NearestImage> hits =
+          nearest_views_on_gpu(ds, test.slabs, all_ids, search, &s, "categorize");
+      for (int c = 0; c < categories; ++c)
+        for (std::int32_t j = sub_banks[c]; j < sub_banks[c + 1]; ++j) reverse[c] += hits[j].value;
+      evaluated[0] = s.evaluated;
     } else {
       tbb::parallel_for(0, categories, [&](int c) {
         reverse[c] = reverse_sum(test.slabs, banks[c], search.bish, options.prune, evaluated[c]);

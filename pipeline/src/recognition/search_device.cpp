@@ -60,6 +60,17 @@ std::vector<NearestImage> nearest_on_gpu(const PartDataset& dataset,
   });
 }
 
+std::vector<NearestImage> nearest_per_sub_bank_on_gpu(const PartDataset& dataset,
+                                                      std::span<const SlabImage> views,
+                                                      std::span<const std::int32_t> ids,
+                                                      std::span<const std::int32_t> sub_banks,
+                                                      const SearchOptions& options,
+                                                      SearchStats* stats, const char* who) {
+  return on_gpu(dataset, views, who, [&](const CudaImageBank& bank, const auto& queries) {
+    return bank.nearest_per_sub_bank(queries, ids, sub_banks, options, stats);
+  });
+}
+
 std::vector<NearestImage> nearest_views_on_gpu(const PartDataset& dataset,
                                                std::span<const SlabImage> views,
                                                std::span<const std::int32_t> ids,

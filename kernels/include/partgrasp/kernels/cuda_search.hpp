@@ -75,6 +75,17 @@ class CudaImageBank {
                                     const SearchOptions& options = {},
                                     SearchStats* stats = nullptr) const;
 
+  // Every query against each sub-bank s of `candidates`, the entries [sub_banks[s],
+  // sub_banks[s + 1]), in one call (categorisation: one sub-bank a category).
+  // out[s * queries.size() + q] is nearest(queries[q], that sub-bank's entries): the index a
+  // position in the sub-bank, {-1, INT_MAX} for an empty one. sub_banks: S + 1 ascending offsets
+  // from 0 to candidates.size() (std::invalid_argument otherwise).
+  std::vector<NearestImage> nearest_per_sub_bank(std::span<const SlabImage* const> queries,
+                                                 std::span<const std::int32_t> candidates,
+                                                 std::span<const std::int32_t> sub_banks,
+                                                 const SearchOptions& options = {},
+                                                 SearchStats* stats = nullptr) const;
+
   // The reverse search, for the reverse sum of BiSH_s (eq. (3)): for every candidate j, the query
   // q of least BiSH(*queries[q], bank image candidates[j]) — the query still BiSH's first image —
   // ties to the lowest q. out[j].index is a position in `queries`; out has candidates.size()

@@ -38,6 +38,11 @@ struct FlatSlabBank {
 // more than kMaxSlabs slabs in a direction, or more runs than a 32-bit offset holds.
 FlatSlabBank make_flat_bank(std::span<const SlabImage* const> images);
 
+// Sub-bank offsets (CudaImageBank::nearest_per_sub_bank): S + 1 ascending offsets from 0 to
+// `candidates`. Throws std::invalid_argument, prefixed with `who`, otherwise.
+void check_sub_banks(std::span<const std::int32_t> sub_banks, std::size_t candidates,
+                     const char* who);
+
 // BiSH(test image `t` of `tests`, dataset image `d` of `data`), computed by the flat per-pair code
 // (the same number as bish() on the original images).
 int flat_bish(const FlatSlabBank& tests, int t, const FlatSlabBank& data, int d,
@@ -55,7 +60,11 @@ std::vector<NearestImage> flat_nearest(const FlatSlabBank& queries, const FlatSl
                                        const std::vector<std::int32_t>* candidates,
                                        const SearchOptions& options, std::uint64_t order_seed,
                                        SearchStats* stats = nullptr);
-// The same passes for CudaImageBank::nearest_queries(): the nearest query of each candidate.
+// The same passes for CudaImageBank::nearest_per_sub_bank() and nearest_queries().
+std::vector<NearestImage> flat_nearest_per_sub_bank(
+    const FlatSlabBank& queries, const FlatSlabBank& bank,
+    const std::vector<std::int32_t>& candidates, const std::vector<std::int32_t>& sub_banks,
+    const SearchOptions& options, std::uint64_t order_seed, SearchStats* stats = nullptr);
 std::vector<NearestImage> flat_nearest_queries(const FlatSlabBank& queries,
                                                const FlatSlabBank& bank,
                                                const std::vector<std::int32_t>& candidates,

@@ -33,6 +33,16 @@ std::vector<NearestImage> nearest_on_gpu(const PartDataset& dataset,
                                          const SearchOptions& options, SearchStats* stats,
                                          const char* who);
 
+// Every view against each sub-bank of `ids` (CudaImageBank::nearest_per_sub_bank): out[s *
+// views.size() + k] is view k's nearest among ids [sub_banks[s], sub_banks[s + 1]). Throws as
+// nearest_on_gpu.
+std::vector<NearestImage> nearest_per_sub_bank_on_gpu(const PartDataset& dataset,
+                                                      std::span<const SlabImage> views,
+                                                      std::span<const std::int32_t> ids,
+                                                      std::span<const std::int32_t> sub_banks,
+                                                      const SearchOptions& options,
+                                                      SearchStats* stats, const char* who);
+
 // The reverse search (CudaImageBank::nearest_queries): for each dataset image of `ids`, the view
 // of least BiSH(view, image); out[j].index is a position in `views`. Throws as nearest_on_gpu.
 std::vector<NearestImage> nearest_views_on_gpu(const PartDataset& dataset,
