@@ -148,6 +148,21 @@ check() {
     echo "The 2-core build machine's CPU figures (prepare):"
     cp "$dir/cpu-2core.json" "$out/cpu-2core.json"
     sed -n '/^| what/,/^$/p' "$dir/cpu-2core.md"
+    # Issue 12's ratios are against that machine, not against this one's CPU.
+    python3 - "$out/gpu-bench.json" "$dir/cpu-2core.json" <<'PY' || true
+import json, sys
+gpu, cpu = (json.load(open(f)) for f in sys.argv[1:3])
+def ratio(g, c):
+    return f"{g / c:.3g}x" if g > 0 and c > 0 else "not measured"
+print("\nAgainst the 2-core build machine:")
+print(f"- search, {gpu['search']['queries']} x {gpu['search']['bank_images']}:",
+      ratio(gpu["search"]["gpu_pairs_per_s"], cpu["search"]["cpu_pairs_per_s"]), "(target 20x)")
+for key in ("per_sub_bank", "reverse"):
+    if key in gpu and key in cpu:
+        print(f"- search, {key}:", ratio(gpu[key]["gpu_pairs_per_s"], cpu[key]["cpu_pairs_per_s"]))
+egl, splat = gpu["projection"]["egl_ms"], cpu["projection"]["cpu_ms"]
+print("- projection, 40 views:", ratio(splat, egl) if egl > 0 else "not measured", "(target 10x)")
+PY
   fi
   echo "gpu-check: $([ $failed -eq 0 ] && echo passed || echo FAILED) in $((SECONDS - start)) s"
   return $failed

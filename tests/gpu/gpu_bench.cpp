@@ -16,6 +16,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <memory>
 #include <random>
 #include <string>
 #include <vector>
@@ -50,6 +51,34 @@ double median_seconds(int runs, const auto& f) {
   std::sort(t.begin(), t.end());
   return t[t.size() / 2];
 }
+
+bool equal(const std::vector<pg::NearestImage>& a, const std::vector<pg::NearestImage>& b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t k = 0; k < a.size(); ++k)
+    if (a[k].index != b[k].index || a[k].value != b[k].value) return false;
+  return true;
+}
+
+// One call shape of the search beside the main one: its pairs, and seconds on either side.
+struct Shape {
+  std::string what;
+  double pairs = 0, cpu_s = 0, gpu_s = 0;
+  bool same = false;
+
+  std::string row(bool gpu) const {
+    char line[512];
+    std::snprintf(line, sizeof line, "| BiSH search, %s: pairs/s | %.3g | %s | %s |\n",
+                  what.c_str(), pairs / cpu_s, gpu ? std::to_string(pairs / gpu_s).c_str() : "-",
+                  gpu ? (std::to_string(cpu_s / gpu_s) + "x").c_str() : "-");
+    return line;
+  }
+  std::string json() const {
+    return "{\"pairs\": " + std::to_string(pairs) +
+           ", \"cpu_pairs_per_s\": " + std::to_string(pairs / cpu_s) +
+           ", \"gpu_pairs_per_s\": " + std::to_string(gpu_s > 0 ? pairs / gpu_s : 0) +
+           ", \"same_answers\": " + (same ? "true" : "false") + "}";
+  }
+};
 
 std::string json_string(const std::string& s) {
   std::string out = "\"";
@@ -123,17 +152,76 @@ int main(int argc, char** argv) {
   double gpu_s = 0, upload_s = 0;
   std::int64_t gpu_evaluated = 0;
   bool same = false;
+  std::unique_ptr<pg::CudaImageBank> device_bank;
   if (info.available) {
-    std::unique_ptr<pg::CudaImageBank> device_bank;
     upload_s = seconds_of([&] { device_bank = std::make_unique<pg::CudaImageBank>(bank); });
     std::vector<pg::NearestImage> gpu;
     gpu_s = median_seconds(5, [&] { gpu = device_bank->nearest(queries, options); });
     pg::SearchStats gpu_stats;
     device_bank->nearest(queries, options, &gpu_stats);
     gpu_evaluated = gpu_stats.evaluated;
-    same = true;
-    for (std::size_t q = 0; q < queries.size(); ++q)
-      same = same && gpu[q].index == cpu[q].index && gpu[q].value == cpu[q].value;
+    same = equal(gpu, cpu);
+  }
+
+  // ---- the two other call shapes of categorisation, on the same bank ----
+  // 19 sub-banks of 80 images (PSB's categories with 2 prototype clouds of 40 views each), every
+  // query against each in one call.
+  std::vector<std::int32_t> sub_ids, sub_banks = {0};
+  const std::size_t stride = bank.size() / 19;
+  for (std::size_t b = 0; b < 19; ++b) {
+    for (std::size_t j = 0; j < 80 && b * stride + j < bank.size(); ++j)
+      sub_ids.push_back(std::int32_t(b * stride + j));
+    sub_banks.push_back(std::int32_t(sub_ids.size()));
+  }
+  Shape per_sub_bank{std::to_string(queries.size()) +
+                         " queries x 19 sub-banks of 80 images, one call (categorisation)",
+                     double(queries.size()) * double(sub_ids.size())};
+  {
+    std::vector<std::vector<const pg::SlabImage*>> subs(19);
+    for (std::size_t b = 0; b < 19; ++b)
+      for (std::int32_t j = sub_banks[b]; j < sub_banks[b + 1]; ++j)
+        subs[b].push_back(bank[sub_ids[j]]);
+    std::vector<pg::NearestImage> cpu_sub(19 * queries.size());
+    per_sub_bank.cpu_s = median_seconds(3, [&] {
+      tbb::parallel_for(std::size_t{0}, cpu_sub.size(), [&](std::size_t r) {
+        cpu_sub[r] =
+            pg::nearest_image(*queries[r % queries.size()], subs[r / queries.size()], options);
+      });
+    });
+    if (device_bank) {
+      std::vector<pg::NearestImage> gpu;
+      per_sub_bank.gpu_s = median_seconds(5, [&] {
+        gpu = device_bank->nearest_per_sub_bank(queries, sub_ids, sub_banks, options);
+      });
+      per_sub_bank.same = equal(gpu, cpu_sub);
+    }
+  }
+  // The reverse sum of BiSH_s over the whole bank: each image's nearest query.
+  Shape reverse{"reverse: " + std::to_string(bank.size()) + " images x " +
+                    std::to_string(queries.size()) + " queries, each image's nearest (BiSH_s)",
+                pairs};
+  {
+    std::vector<std::int32_t> all(bank.size());
+    for (std::size_t j = 0; j < bank.size(); ++j) all[j] = std::int32_t(j);
+    std::vector<pg::NearestImage> cpu_rev(bank.size());
+    reverse.cpu_s = median_seconds(3, [&] {
+      // categorizer.cpp's reverse_sum(): the queries in order, pruned by the lower bound.
+      tbb::parallel_for(std::size_t{0}, bank.size(), [&](std::size_t j) {
+        pg::NearestImage best;
+        for (std::size_t q = 0; q < queries.size(); ++q) {
+          if (pg::bish_lower_bound(*queries[q], *bank[j], options.bish) >= best.value) continue;
+          const int value = pg::bish(*queries[q], *bank[j], options.bish);
+          if (value < best.value) best = {int(q), value};
+        }
+        cpu_rev[j] = best;
+      });
+    });
+    if (device_bank) {
+      std::vector<pg::NearestImage> gpu;
+      reverse.gpu_s =
+          median_seconds(5, [&] { gpu = device_bank->nearest_queries(queries, all, options); });
+      reverse.same = equal(gpu, cpu_rev);
+    }
   }
 
   // ---- projection: 40 views at 256² of a 50 k-surfel sphere ----
@@ -166,6 +254,8 @@ int main(int argc, char** argv) {
               queries.size(), bank.size(), bank_name.c_str(), pairs / cpu_s,
               info.available ? std::to_string(pairs / gpu_s).c_str() : "-",
               info.available ? (std::to_string(cpu_s / gpu_s) + "x").c_str() : "-");
+  std::printf("%s%s", per_sub_bank.row(info.available).c_str(),
+              reverse.row(info.available).c_str());
   std::printf("| project %zu views 256^2, 50 k surfels: ms | %.2f | %s | %s |\n", views.size(),
               1e3 * splat_s, egl_s > 0 ? std::to_string(1e3 * egl_s).c_str() : "-",
               egl_s > 0 ? (std::to_string(splat_s / egl_s) + "x").c_str() : "-");
@@ -175,8 +265,11 @@ int main(int argc, char** argv) {
       (long long)cpu_evaluated, 100.0 * double(cpu_evaluated) / pairs,
       (long long)pass_stats.evaluated, 100.0 * double(pass_stats.evaluated) / pairs,
       info.available ? std::to_string(gpu_evaluated).c_str() : "-");
-  std::printf("\nCUDA answers equal the CPU's on every query: %s. Bank upload %.3f s. EGL: %s\n",
-              info.available ? (same ? "yes" : "NO") : "not run", upload_s, egl_note.c_str());
+  const bool all_same = same && per_sub_bank.same && reverse.same;
+  std::printf(
+      "\nCUDA answers equal the CPU's on every query of the three searches: %s. Bank "
+      "upload %.3f s. EGL: %s\n",
+      info.available ? (all_same ? "yes" : "NO") : "not run", upload_s, egl_note.c_str());
 
   if (!json_path.empty()) {
     std::ofstream out(json_path);
@@ -189,9 +282,10 @@ int main(int argc, char** argv) {
         << ", \"passes_evaluated_host\": " << pass_stats.evaluated
         << ", \"gpu_evaluated\": " << gpu_evaluated << ", \"gpu_upload_s\": " << upload_s
         << ", \"same_answers\": " << (same ? "true" : "false")
-        << "}, \"projection\": {\"views\": " << views.size()
+        << "}, \"per_sub_bank\": " << per_sub_bank.json() << ", \"reverse\": " << reverse.json()
+        << ", \"projection\": {\"views\": " << views.size()
         << ", \"surfels\": 50000, \"cpu_ms\": " << 1e3 * splat_s << ", \"egl_ms\": " << 1e3 * egl_s
         << ", \"egl\": " << json_string(egl_note) << "}}\n";
   }
-  return info.available && !same ? 1 : 0;
+  return info.available && !all_same ? 1 : 0;
 }
