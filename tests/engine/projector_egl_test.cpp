@@ -48,20 +48,7 @@ bool allow_no_egl() {
 
 // ---- clouds ---------------------------------------------------------------------------------
 
-// Fibonacci sphere, outward normals; radius r makes neighbouring discs overlap.
-SurfelCloud sphere_cloud(int n, float sphere_radius, float r,
-                         const Eigen::Vector3f& centre = Eigen::Vector3f::Zero()) {
-  SurfelCloud c;
-  c.reserve(n);
-  const float golden = kPi * (3.f - std::sqrt(5.f));
-  for (int i = 0; i < n; ++i) {
-    const float z = 1.f - 2.f * (i + 0.5f) / n;
-    const float s = std::sqrt(std::max(0.f, 1.f - z * z));
-    const Eigen::Vector3f d(s * std::cos(golden * i), s * std::sin(golden * i), z);
-    c.push_back(centre + sphere_radius * d, d, r);
-  }
-  return c;
-}
+using test::sphere_cloud;  // Fibonacci sphere, outward normals
 
 Eigen::Vector3f random_unit(std::mt19937& rng) {
   std::normal_distribution<float> g(0.f, 1.f);
