@@ -234,6 +234,16 @@ int main(int argc, char** argv) {
   const auto cpu_projector = pg::make_projector("cpu");
   const double splat_s =
       median_seconds(5, [&] { cpu_projector->project_into(cloud, views, {}, batch); });
+  // What any GPU backend must bring to the host: the index and depth planes (the EGL backend
+  // reads them back, then derives the mask and labels there). One plain host copy of them, for
+  // scale:
+  const double plane_bytes = double(batch.index.size()) * 4 + double(batch.depth.size()) * 4;
+  std::vector<std::int32_t> index_copy(batch.index.size());
+  std::vector<float> depth_copy(batch.depth.size());
+  const double copy_s = median_seconds(5, [&] {
+    std::copy(batch.index.begin(), batch.index.end(), index_copy.begin());
+    std::copy(batch.depth.begin(), batch.depth.end(), depth_copy.begin());
+  });
   double egl_s = 0;
   std::string egl_note;
   try {
@@ -265,6 +275,10 @@ int main(int argc, char** argv) {
       (long long)cpu_evaluated, 100.0 * double(cpu_evaluated) / pairs,
       (long long)pass_stats.evaluated, 100.0 * double(pass_stats.evaluated) / pairs,
       info.available ? std::to_string(gpu_evaluated).c_str() : "-");
+  std::printf(
+      "\nThe 40 views' index and depth planes are %.1f MB, what a GPU backend reads back; one "
+      "host copy of them takes %.2f ms here.\n",
+      plane_bytes / 1e6, 1e3 * copy_s);
   const bool all_same = same && per_sub_bank.same && reverse.same;
   std::printf(
       "\nCUDA answers equal the CPU's on every query of the three searches: %s. Bank "
@@ -285,6 +299,7 @@ int main(int argc, char** argv) {
         << "}, \"per_sub_bank\": " << per_sub_bank.json() << ", \"reverse\": " << reverse.json()
         << ", \"projection\": {\"views\": " << views.size()
         << ", \"surfels\": 50000, \"cpu_ms\": " << 1e3 * splat_s << ", \"egl_ms\": " << 1e3 * egl_s
+        << ", \"plane_mb\": " << plane_bytes / 1e6 << ", \"host_copy_ms\": " << 1e3 * copy_s
         << ", \"egl\": " << json_string(egl_note) << "}}\n";
   }
   return info.available && !all_same ? 1 : 0;
