@@ -12,6 +12,7 @@
 #include "partgrasp/kernels/cuda_search.hpp"
 #include "partgrasp/kernels/flat_bank.hpp"
 #include "partgrasp/kernels/image_search.hpp"
+#include "slab_fixtures.hpp"
 
 namespace partgrasp {
 namespace {
@@ -76,11 +77,7 @@ TEST(GpuPsbSearch, CudaEqualsCpuOnPsbImages) {
     ASSERT_EQ(gpu.size(), bank.size());
     int differ = 0;
     for (std::size_t j = 0; j < bank.size(); ++j) {
-      NearestImage want;
-      for (std::size_t q = 0; q < views.size(); ++q) {
-        const int value = bish(*views[q], *bank[j], options.bish);
-        if (value < want.value) want = {int(q), value};
-      }
+      const NearestImage want = test::nearest_query_by_definition(views, *bank[j], options.bish);
       differ += gpu[j].index != want.index || gpu[j].value != want.value;
     }
     EXPECT_EQ(differ, 0) << "compat " << compat;

@@ -135,12 +135,7 @@ TEST(CudaSearch, SubBanksInOneCallGiveNearestImageInEach) {
   const CudaImageBank device_bank(bank.entries);
   std::vector<const SlabImage*> queries;
   for (int q = 0; q < 30; ++q) queries.push_back(bank.entries[rng() % 700]);
-  const std::vector<int> sizes = {400, 0, 129, 3, 700};
-  std::vector<std::int32_t> candidates, sub_banks = {0};
-  for (const int size : sizes) {
-    for (int k = 0; k < size; ++k) candidates.push_back(std::int32_t(rng() % 700));
-    sub_banks.push_back(std::int32_t(candidates.size()));
-  }
+  const test::SubBanks subs = test::random_sub_banks(rng, {400, 0, 129, 3, 700}, 700);
   for (const bool compat : {true, false})
     for (const bool prune : {true, false}) {
       SearchOptions options;
@@ -148,22 +143,21 @@ TEST(CudaSearch, SubBanksInOneCallGiveNearestImageInEach) {
       options.prune = prune;
       SearchStats stats;
       const std::vector<NearestImage> gpu =
-          device_bank.nearest_per_sub_bank(queries, candidates, sub_banks, options, &stats);
-      ASSERT_EQ(gpu.size(), sizes.size() * queries.size());
-      for (std::size_t b = 0; b < sizes.size(); ++b) {
-        std::vector<const SlabImage*> sub;
-        for (std::int32_t j = sub_banks[b]; j < sub_banks[b + 1]; ++j)
-          sub.push_back(bank.entries[candidates[j]]);
+          device_bank.nearest_per_sub_bank(queries, subs.candidates, subs.offsets, options, &stats);
+      ASSERT_EQ(gpu.size(), subs.count() * queries.size());
+      for (std::size_t b = 0; b < subs.count(); ++b) {
+        const std::vector<const SlabImage*> sub = subs.images(b, bank.entries);
         for (std::size_t q = 0; q < queries.size(); ++q) {
           const NearestImage cpu = nearest_image(*queries[q], sub, options);
           EXPECT_EQ(gpu[b * queries.size() + q].index, cpu.index) << "sub-bank " << b;
           EXPECT_EQ(gpu[b * queries.size() + q].value, cpu.value) << "sub-bank " << b;
         }
       }
-      EXPECT_EQ(stats.candidates, std::int64_t(candidates.size() * queries.size()));
+      EXPECT_EQ(stats.candidates, std::int64_t(subs.candidates.size() * queries.size()));
     }
   const std::vector<std::int32_t> bad = {0, 5};
-  EXPECT_THROW(device_bank.nearest_per_sub_bank(queries, candidates, bad), std::invalid_argument);
+  EXPECT_THROW(device_bank.nearest_per_sub_bank(queries, subs.candidates, bad),
+               std::invalid_argument);
 }
 
 // nearest_queries(), for BiSH_s's reverse sum: each candidate gets the query of least
@@ -189,11 +183,8 @@ TEST(CudaSearch, TheReverseSearchGivesEachCandidateItsNearestQuery) {
           device_bank.nearest_queries(queries, candidates, options, &stats);
       ASSERT_EQ(gpu.size(), candidates.size());
       for (std::size_t j = 0; j < candidates.size(); ++j) {
-        NearestImage want{-1, INT_MAX};
-        for (std::size_t q = 0; q < queries.size(); ++q) {
-          const int value = bish(*queries[q], *bank.entries[candidates[j]], options.bish);
-          if (value < want.value) want = {int(q), value};
-        }
+        const NearestImage want =
+            test::nearest_query_by_definition(queries, *bank.entries[candidates[j]], options.bish);
         EXPECT_EQ(gpu[j].index, want.index) << "candidate " << j << " compat " << compat;
         EXPECT_EQ(gpu[j].value, want.value) << "candidate " << j;
       }

@@ -172,12 +172,7 @@ TEST(FlatBank, ThePassesOverSubBanksGiveNearestImageInEach) {
   std::vector<const SlabImage*> bank, queries;
   for (const SlabImage& image : pool) bank.push_back(&image);
   for (int k = 0; k < 7; ++k) queries.push_back(&pool[rng() % pool.size()]);
-  const std::vector<int> sizes = {300, 5, 0, 130, 1};
-  std::vector<std::int32_t> candidates, sub_banks = {0};
-  for (const int size : sizes) {
-    for (int k = 0; k < size; ++k) candidates.push_back(std::int32_t(rng() % pool.size()));
-    sub_banks.push_back(std::int32_t(candidates.size()));
-  }
+  const test::SubBanks subs = test::random_sub_banks(rng, {300, 5, 0, 130, 1}, int(pool.size()));
   const FlatSlabBank flat_queries = make_flat_bank(queries), flat_bank = make_flat_bank(bank);
 
   for (const bool compat : {true, false})
@@ -188,12 +183,10 @@ TEST(FlatBank, ThePassesOverSubBanksGiveNearestImageInEach) {
         options.prune = prune;
         SearchStats stats;
         const std::vector<NearestImage> got = flat_nearest_per_sub_bank(
-            flat_queries, flat_bank, candidates, sub_banks, options, order, &stats);
-        ASSERT_EQ(got.size(), sizes.size() * queries.size());
-        for (std::size_t b = 0; b < sizes.size(); ++b) {
-          std::vector<const SlabImage*> sub;
-          for (std::int32_t j = sub_banks[b]; j < sub_banks[b + 1]; ++j)
-            sub.push_back(bank[candidates[j]]);
+            flat_queries, flat_bank, subs.candidates, subs.offsets, options, order, &stats);
+        ASSERT_EQ(got.size(), subs.count() * queries.size());
+        for (std::size_t b = 0; b < subs.count(); ++b) {
+          const std::vector<const SlabImage*> sub = subs.images(b, bank);
           for (std::size_t q = 0; q < queries.size(); ++q) {
             const NearestImage want = nearest_image(*queries[q], sub, options);
             const NearestImage& have = got[b * queries.size() + q];
@@ -201,7 +194,7 @@ TEST(FlatBank, ThePassesOverSubBanksGiveNearestImageInEach) {
             ASSERT_EQ(have.value, want.value) << "sub-bank " << b << " query " << q;
           }
         }
-        EXPECT_EQ(stats.candidates, std::int64_t(candidates.size() * queries.size()));
+        EXPECT_EQ(stats.candidates, std::int64_t(subs.candidates.size() * queries.size()));
         if (!prune) {
           EXPECT_EQ(stats.evaluated, stats.candidates);
         }
@@ -240,11 +233,8 @@ TEST(FlatBank, TheReversePassesGiveEachCandidateItsNearestQuery) {
             flat_nearest_queries(flat_queries, flat_bank, candidates, options, order, &stats);
         ASSERT_EQ(got.size(), candidates.size());
         for (std::size_t j = 0; j < candidates.size(); ++j) {
-          NearestImage want{-1, 0};
-          for (std::size_t q = 0; q < queries.size(); ++q) {
-            const int value = bish(*queries[q], *bank[candidates[j]], options.bish);
-            if (want.index < 0 || value < want.value) want = {int(q), value};
-          }
+          const NearestImage want =
+              test::nearest_query_by_definition(queries, *bank[candidates[j]], options.bish);
           ASSERT_EQ(got[j].index, want.index) << "candidate " << j << " order " << order;
           ASSERT_EQ(got[j].value, want.value) << "candidate " << j;
         }

@@ -4,7 +4,10 @@
 
 #include <algorithm>
 #include <charconv>
+#include <climits>
+#include <cstdint>
 #include <random>
+#include <span>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -13,6 +16,7 @@
 #include <vector>
 
 #include "partgrasp/kernels/bish.hpp"
+#include "partgrasp/kernels/image_search.hpp"
 #include "partgrasp/kernels/runs.hpp"
 #include "partgrasp/kernels/slabs.hpp"
 
@@ -187,6 +191,44 @@ inline std::vector<std::pair<int, int>> reference_path(const SlabPairing& p) {
   for (int k = entries - 1; k >= 0; --k) path.push_back({k, p.assignment[k]});
   if (entries == 1 || p.assignment[0] != 0) path.push_back({0, 0});
   return path;
+}
+
+// Sub-banks of the given sizes drawn with repeats from a bank of `bank_size` images, as the
+// sub-bank searches take them: the candidates one after the other, and S + 1 offsets.
+struct SubBanks {
+  std::vector<std::int32_t> candidates, offsets = {0};
+
+  std::size_t count() const { return offsets.size() - 1; }
+  // Sub-bank b's images, for nearest_image().
+  std::vector<const SlabImage*> images(std::size_t b,
+                                       std::span<const SlabImage* const> bank) const {
+    std::vector<const SlabImage*> out;
+    for (std::int32_t j = offsets[b]; j < offsets[b + 1]; ++j) out.push_back(bank[candidates[j]]);
+    return out;
+  }
+};
+
+inline SubBanks random_sub_banks(std::mt19937_64& rng, const std::vector<int>& sizes,
+                                 int bank_size) {
+  SubBanks s;
+  for (const int size : sizes) {
+    for (int k = 0; k < size; ++k) s.candidates.push_back(std::int32_t(rng() % bank_size));
+    s.offsets.push_back(std::int32_t(s.candidates.size()));
+  }
+  return s;
+}
+
+// The reverse search by its definition: the query of least BiSH(query, image), the query first,
+// ties to the lowest query; {-1, INT_MAX} without queries.
+inline NearestImage nearest_query_by_definition(std::span<const SlabImage* const> queries,
+                                                const SlabImage& image,
+                                                const BishOptions& options) {
+  NearestImage best;
+  for (std::size_t q = 0; q < queries.size(); ++q) {
+    const int value = bish(*queries[q], image, options);
+    if (value < best.value) best = {int(q), value};
+  }
+  return best;
 }
 
 }  // namespace partgrasp::test
