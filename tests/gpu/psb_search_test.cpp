@@ -43,25 +43,21 @@ TEST(GpuPsbSearch, CudaEqualsCpuOnPsbImages) {
     (i % 10 == 3 ? queries : bank).push_back(&images[i]);
   const CudaImageBank device_bank(bank);
   std::int64_t pairs = 0;
-  for (const bool compat : {true, false})
-    for (const bool prune : {true, false}) {
-      SearchOptions options;
-      options.bish = {compat, true};
-      options.prune = prune;
-      SearchStats stats;
-      const std::vector<NearestImage> gpu = device_bank.nearest(queries, options, &stats);
-      int differ = 0;
-      for (std::size_t q = 0; q < queries.size(); ++q) {
-        const NearestImage cpu = nearest_image(*queries[q], bank, options);
-        differ += gpu[q].index != cpu.index || gpu[q].value != cpu.value;
-        EXPECT_EQ(gpu[q].index, cpu.index) << "query " << q << " compat " << compat;
-        EXPECT_EQ(gpu[q].value, cpu.value) << "query " << q << " compat " << compat;
-      }
-      pairs += stats.candidates;
-      std::cout << "[ psb ] compat " << compat << " prune " << prune << ": " << queries.size()
-                << " queries x " << bank.size() << " images, " << stats.evaluated
-                << " pairs evaluated, " << differ << " answers differ\n";
+  for (const SearchOptions& options : test::search_option_sets()) {
+    SearchStats stats;
+    const std::vector<NearestImage> gpu = device_bank.nearest(queries, options, &stats);
+    int differ = 0;
+    for (std::size_t q = 0; q < queries.size(); ++q) {
+      const NearestImage cpu = nearest_image(*queries[q], bank, options);
+      differ += gpu[q].index != cpu.index || gpu[q].value != cpu.value;
+      EXPECT_EQ(gpu[q].index, cpu.index) << "query " << q << " compat " << options.bish.dp_compat;
+      EXPECT_EQ(gpu[q].value, cpu.value) << "query " << q << " compat " << options.bish.dp_compat;
     }
+    pairs += stats.candidates;
+    std::cout << "[ psb ] compat " << options.bish.dp_compat << " prune " << options.prune << ": "
+              << queries.size() << " queries x " << bank.size() << " images, " << stats.evaluated
+              << " pairs evaluated, " << differ << " answers differ\n";
+  }
   EXPECT_GE(pairs, 10000);
 
   // The reverse search of BiSH_s: 40 query views against every bank image, each image's nearest

@@ -85,11 +85,12 @@ TEST(CudaSearch, EqualsTheCpuSearchOnRandomPairs) {
         for (std::size_t q = 0; q < queries.size(); ++q) {
           const NearestImage cpu = nearest_image(*queries[q], bank.entries, options);
           EXPECT_EQ(gpu[q].index, cpu.index)
-              << "query " << q << " compat " << compat << " both " << both << " prune " << prune;
+              << "query " << q << " compat " << options.bish.dp_compat << " both " << both
+              << " prune " << options.prune;
           EXPECT_EQ(gpu[q].value, cpu.value) << "query " << q;
         }
         EXPECT_EQ(gpu_stats.candidates, std::int64_t(queries.size()) * 2500);
-        if (prune)
+        if (options.prune)
           EXPECT_LT(gpu_stats.evaluated, gpu_stats.candidates);
         else
           EXPECT_EQ(gpu_stats.evaluated, gpu_stats.candidates);
@@ -136,25 +137,21 @@ TEST(CudaSearch, SubBanksInOneCallGiveNearestImageInEach) {
   std::vector<const SlabImage*> queries;
   for (int q = 0; q < 30; ++q) queries.push_back(bank.entries[rng() % 700]);
   const test::SubBanks subs = test::random_sub_banks(rng, {400, 0, 129, 3, 700}, 700);
-  for (const bool compat : {true, false})
-    for (const bool prune : {true, false}) {
-      SearchOptions options;
-      options.bish = {compat, true};
-      options.prune = prune;
-      SearchStats stats;
-      const std::vector<NearestImage> gpu =
-          device_bank.nearest_per_sub_bank(queries, subs.candidates, subs.offsets, options, &stats);
-      ASSERT_EQ(gpu.size(), subs.count() * queries.size());
-      for (std::size_t b = 0; b < subs.count(); ++b) {
-        const std::vector<const SlabImage*> sub = subs.images(b, bank.entries);
-        for (std::size_t q = 0; q < queries.size(); ++q) {
-          const NearestImage cpu = nearest_image(*queries[q], sub, options);
-          EXPECT_EQ(gpu[b * queries.size() + q].index, cpu.index) << "sub-bank " << b;
-          EXPECT_EQ(gpu[b * queries.size() + q].value, cpu.value) << "sub-bank " << b;
-        }
+  for (const SearchOptions& options : test::search_option_sets()) {
+    SearchStats stats;
+    const std::vector<NearestImage> gpu =
+        device_bank.nearest_per_sub_bank(queries, subs.candidates, subs.offsets, options, &stats);
+    ASSERT_EQ(gpu.size(), subs.count() * queries.size());
+    for (std::size_t b = 0; b < subs.count(); ++b) {
+      const std::vector<const SlabImage*> sub = subs.images(b, bank.entries);
+      for (std::size_t q = 0; q < queries.size(); ++q) {
+        const NearestImage cpu = nearest_image(*queries[q], sub, options);
+        EXPECT_EQ(gpu[b * queries.size() + q].index, cpu.index) << "sub-bank " << b;
+        EXPECT_EQ(gpu[b * queries.size() + q].value, cpu.value) << "sub-bank " << b;
       }
-      EXPECT_EQ(stats.candidates, std::int64_t(subs.candidates.size() * queries.size()));
     }
+    EXPECT_EQ(stats.candidates, std::int64_t(subs.candidates.size() * queries.size()));
+  }
   const std::vector<std::int32_t> bad = {0, 5};
   EXPECT_THROW(device_bank.nearest_per_sub_bank(queries, subs.candidates, bad),
                std::invalid_argument);
@@ -173,27 +170,24 @@ TEST(CudaSearch, TheReverseSearchGivesEachCandidateItsNearestQuery) {
   std::vector<std::int32_t> candidates;
   for (int k = 0; k < 400; ++k) candidates.push_back(std::int32_t(rng() % 500));
 
-  for (const bool compat : {true, false})
-    for (const bool prune : {true, false}) {
-      SearchOptions options;
-      options.bish = {compat, true};
-      options.prune = prune;
-      SearchStats stats;
-      const std::vector<NearestImage> gpu =
-          device_bank.nearest_queries(queries, candidates, options, &stats);
-      ASSERT_EQ(gpu.size(), candidates.size());
-      for (std::size_t j = 0; j < candidates.size(); ++j) {
-        const NearestImage want =
-            test::nearest_query_by_definition(queries, *bank.entries[candidates[j]], options.bish);
-        EXPECT_EQ(gpu[j].index, want.index) << "candidate " << j << " compat " << compat;
-        EXPECT_EQ(gpu[j].value, want.value) << "candidate " << j;
-      }
-      EXPECT_EQ(stats.candidates, 300 * 400);
-      if (prune)
-        EXPECT_LT(stats.evaluated, stats.candidates);
-      else
-        EXPECT_EQ(stats.evaluated, stats.candidates);
+  for (const SearchOptions& options : test::search_option_sets()) {
+    SearchStats stats;
+    const std::vector<NearestImage> gpu =
+        device_bank.nearest_queries(queries, candidates, options, &stats);
+    ASSERT_EQ(gpu.size(), candidates.size());
+    for (std::size_t j = 0; j < candidates.size(); ++j) {
+      const NearestImage want =
+          test::nearest_query_by_definition(queries, *bank.entries[candidates[j]], options.bish);
+      EXPECT_EQ(gpu[j].index, want.index)
+          << "candidate " << j << " compat " << options.bish.dp_compat;
+      EXPECT_EQ(gpu[j].value, want.value) << "candidate " << j;
     }
+    EXPECT_EQ(stats.candidates, 300 * 400);
+    if (options.prune)
+      EXPECT_LT(stats.evaluated, stats.candidates);
+    else
+      EXPECT_EQ(stats.evaluated, stats.candidates);
+  }
   const std::vector<NearestImage> no_queries =
       device_bank.nearest_queries(std::span<const SlabImage* const>{}, candidates);
   ASSERT_EQ(no_queries.size(), candidates.size());

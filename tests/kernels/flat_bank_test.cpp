@@ -128,31 +128,27 @@ TEST(FlatBank, ThePassesOfTheCudaSearchGiveNearestImage) {
   std::vector<const SlabImage*> sub;
   for (const std::int32_t c : candidates) sub.push_back(bank[c]);
 
-  for (const bool compat : {true, false})
-    for (const bool prune : {true, false})
-      for (const std::uint64_t order : {0, 1, 2}) {
-        SearchOptions options;
-        options.bish = {compat, true};
-        options.prune = prune;
-        SearchStats stats;
-        const std::vector<NearestImage> all =
-            flat_nearest(flat_queries, flat_bank, nullptr, options, order, &stats);
-        const std::vector<NearestImage> some =
-            flat_nearest(flat_queries, flat_bank, &candidates, options, order);
-        for (std::size_t q = 0; q < queries.size(); ++q) {
-          const NearestImage a = nearest_image(*queries[q], bank, options);
-          const NearestImage b = nearest_image(*queries[q], sub, options);
-          ASSERT_EQ(all[q].index, a.index) << "query " << q << " order " << order;
-          ASSERT_EQ(all[q].value, a.value) << "query " << q;
-          ASSERT_EQ(some[q].index, b.index) << "query " << q << " order " << order;
-          ASSERT_EQ(some[q].value, b.value) << "query " << q;
-        }
-        EXPECT_EQ(stats.candidates, 12 * 400);
-        if (prune)
-          EXPECT_LT(stats.evaluated, stats.candidates / 2);
-        else
-          EXPECT_EQ(stats.evaluated, stats.candidates);
+  for (const SearchOptions& options : test::search_option_sets())
+    for (const std::uint64_t order : {0, 1, 2}) {
+      SearchStats stats;
+      const std::vector<NearestImage> all =
+          flat_nearest(flat_queries, flat_bank, nullptr, options, order, &stats);
+      const std::vector<NearestImage> some =
+          flat_nearest(flat_queries, flat_bank, &candidates, options, order);
+      for (std::size_t q = 0; q < queries.size(); ++q) {
+        const NearestImage a = nearest_image(*queries[q], bank, options);
+        const NearestImage b = nearest_image(*queries[q], sub, options);
+        ASSERT_EQ(all[q].index, a.index) << "query " << q << " order " << order;
+        ASSERT_EQ(all[q].value, a.value) << "query " << q;
+        ASSERT_EQ(some[q].index, b.index) << "query " << q << " order " << order;
+        ASSERT_EQ(some[q].value, b.value) << "query " << q;
       }
+      EXPECT_EQ(stats.candidates, 12 * 400);
+      if (options.prune)
+        EXPECT_LT(stats.evaluated, stats.candidates / 2);
+      else
+        EXPECT_EQ(stats.evaluated, stats.candidates);
+    }
   const std::vector<std::int32_t> none;
   const std::vector<NearestImage> empty = flat_nearest(flat_queries, flat_bank, &none, {}, 0);
   EXPECT_EQ(empty[0].index, -1);
@@ -175,30 +171,26 @@ TEST(FlatBank, ThePassesOverSubBanksGiveNearestImageInEach) {
   const test::SubBanks subs = test::random_sub_banks(rng, {300, 5, 0, 130, 1}, int(pool.size()));
   const FlatSlabBank flat_queries = make_flat_bank(queries), flat_bank = make_flat_bank(bank);
 
-  for (const bool compat : {true, false})
-    for (const bool prune : {true, false})
-      for (const std::uint64_t order : {0, 5}) {
-        SearchOptions options;
-        options.bish = {compat, true};
-        options.prune = prune;
-        SearchStats stats;
-        const std::vector<NearestImage> got = flat_nearest_per_sub_bank(
-            flat_queries, flat_bank, subs.candidates, subs.offsets, options, order, &stats);
-        ASSERT_EQ(got.size(), subs.count() * queries.size());
-        for (std::size_t b = 0; b < subs.count(); ++b) {
-          const std::vector<const SlabImage*> sub = subs.images(b, bank);
-          for (std::size_t q = 0; q < queries.size(); ++q) {
-            const NearestImage want = nearest_image(*queries[q], sub, options);
-            const NearestImage& have = got[b * queries.size() + q];
-            ASSERT_EQ(have.index, want.index) << "sub-bank " << b << " query " << q;
-            ASSERT_EQ(have.value, want.value) << "sub-bank " << b << " query " << q;
-          }
-        }
-        EXPECT_EQ(stats.candidates, std::int64_t(subs.candidates.size() * queries.size()));
-        if (!prune) {
-          EXPECT_EQ(stats.evaluated, stats.candidates);
+  for (const SearchOptions& options : test::search_option_sets())
+    for (const std::uint64_t order : {0, 5}) {
+      SearchStats stats;
+      const std::vector<NearestImage> got = flat_nearest_per_sub_bank(
+          flat_queries, flat_bank, subs.candidates, subs.offsets, options, order, &stats);
+      ASSERT_EQ(got.size(), subs.count() * queries.size());
+      for (std::size_t b = 0; b < subs.count(); ++b) {
+        const std::vector<const SlabImage*> sub = subs.images(b, bank);
+        for (std::size_t q = 0; q < queries.size(); ++q) {
+          const NearestImage want = nearest_image(*queries[q], sub, options);
+          const NearestImage& have = got[b * queries.size() + q];
+          ASSERT_EQ(have.index, want.index) << "sub-bank " << b << " query " << q;
+          ASSERT_EQ(have.value, want.value) << "sub-bank " << b << " query " << q;
         }
       }
+      EXPECT_EQ(stats.candidates, std::int64_t(subs.candidates.size() * queries.size()));
+      if (!options.prune) {
+        EXPECT_EQ(stats.evaluated, stats.candidates);
+      }
+    }
   EXPECT_THROW(check_sub_banks(std::vector<std::int32_t>{0, 3}, 4, "t"), std::invalid_argument);
   EXPECT_THROW(check_sub_banks(std::vector<std::int32_t>{0, 3, 2, 4}, 4, "t"),
                std::invalid_argument);
@@ -222,28 +214,24 @@ TEST(FlatBank, TheReversePassesGiveEachCandidateItsNearestQuery) {
   for (int k = 0; k < 50; ++k) candidates.push_back(std::int32_t(rng() % pool.size()));
   const FlatSlabBank flat_queries = make_flat_bank(queries), flat_bank = make_flat_bank(bank);
 
-  for (const bool compat : {true, false})
-    for (const bool prune : {true, false})
-      for (const std::uint64_t order : {0, 1, 2}) {
-        SearchOptions options;
-        options.bish = {compat, true};
-        options.prune = prune;
-        SearchStats stats;
-        const std::vector<NearestImage> got =
-            flat_nearest_queries(flat_queries, flat_bank, candidates, options, order, &stats);
-        ASSERT_EQ(got.size(), candidates.size());
-        for (std::size_t j = 0; j < candidates.size(); ++j) {
-          const NearestImage want =
-              test::nearest_query_by_definition(queries, *bank[candidates[j]], options.bish);
-          ASSERT_EQ(got[j].index, want.index) << "candidate " << j << " order " << order;
-          ASSERT_EQ(got[j].value, want.value) << "candidate " << j;
-        }
-        EXPECT_EQ(stats.candidates, 200 * 50);
-        if (prune)
-          EXPECT_LT(stats.evaluated, stats.candidates / 2);
-        else
-          EXPECT_EQ(stats.evaluated, stats.candidates);
+  for (const SearchOptions& options : test::search_option_sets())
+    for (const std::uint64_t order : {0, 1, 2}) {
+      SearchStats stats;
+      const std::vector<NearestImage> got =
+          flat_nearest_queries(flat_queries, flat_bank, candidates, options, order, &stats);
+      ASSERT_EQ(got.size(), candidates.size());
+      for (std::size_t j = 0; j < candidates.size(); ++j) {
+        const NearestImage want =
+            test::nearest_query_by_definition(queries, *bank[candidates[j]], options.bish);
+        ASSERT_EQ(got[j].index, want.index) << "candidate " << j << " order " << order;
+        ASSERT_EQ(got[j].value, want.value) << "candidate " << j;
       }
+      EXPECT_EQ(stats.candidates, 200 * 50);
+      if (options.prune)
+        EXPECT_LT(stats.evaluated, stats.candidates / 2);
+      else
+        EXPECT_EQ(stats.evaluated, stats.candidates);
+    }
   const std::vector<std::int32_t> bad = {-1};
   EXPECT_THROW(flat_nearest_queries(flat_queries, flat_bank, bad, {}, 0), std::invalid_argument);
 }

@@ -193,6 +193,20 @@ inline std::vector<std::pair<int, int>> reference_path(const SlabPairing& p) {
   return path;
 }
 
+// The search tests' four option sets: compat and clean DP, pruned and exhaustive, both
+// directions.
+inline std::vector<SearchOptions> search_option_sets() {
+  std::vector<SearchOptions> sets;
+  for (const bool compat : {true, false})
+    for (const bool prune : {true, false}) {
+      SearchOptions options;
+      options.bish = {compat, true};
+      options.prune = prune;
+      sets.push_back(options);
+    }
+  return sets;
+}
+
 // Sub-banks of the given sizes drawn with repeats from a bank of `bank_size` images, as the
 // sub-bank searches take them: the candidates one after the other, and S + 1 offsets.
 struct SubBanks {
