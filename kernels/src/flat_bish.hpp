@@ -10,12 +10,7 @@
 
 #include "partgrasp/kernels/runs.hpp"
 #include "partgrasp/kernels/slabs.hpp"
-
-#if defined(__CUDACC__)
-#define PARTGRASP_HD __host__ __device__ __forceinline__
-#else
-#define PARTGRASP_HD inline
-#endif
+#include "search_key.hpp"
 
 namespace partgrasp::flat {
 
@@ -225,20 +220,12 @@ PARTGRASP_HD int pair_value(const BankView& test, int t, const BankView& data, i
 
 // ---- the passes of the pruned search (cuda_search.cu), one (query k, position) at a time ----
 
-// (value, position) as one integer ordered as the search is: the smaller value, then the lower
-// position (image_search.cpp's Key). Values are >= 0.
-using Key = unsigned long long;
-inline constexpr Key kNoKey = ~Key{0};
-
-PARTGRASP_HD Key make_key(int value, int position) {
-  return (Key(unsigned(value)) << 32) | Key(unsigned(position));
-}
-PARTGRASP_HD int key_value(Key key) {
-  return int(key >> 32);
-}
-PARTGRASP_HD int key_position(Key key) {
-  return int(key & 0xffffffffull);
-}
+// Keys as the CPU search orders its candidates (search_key.hpp).
+using search_key::Key;
+using search_key::key_position;
+using search_key::key_value;
+using search_key::kNoKey;
+using search_key::make_key;
 
 // One search call: the rows of a launch, each against its columns. A row is what the nearest is
 // sought for and its columns what it is compared with:

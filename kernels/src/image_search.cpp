@@ -10,23 +10,19 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include "search_key.hpp"
+
 namespace partgrasp {
 
 namespace {
 
-// (value, index) as one integer whose order is the search order: the smaller value, then the
-// lower index (spec §8.2: ties go to the first candidate). Values are ≥ 0.
-using Key = std::uint64_t;
-constexpr Key kNoKey = ~Key{0};
-
-inline Key make_key(int value, std::size_t index) {
-  return (Key(std::uint32_t(value)) << 32) | Key(index);
-}
-inline int key_value(Key key) {
-  return int(key >> 32);
-}
-inline int key_index(Key key) {
-  return int(key & 0xffffffffu);
+using search_key::Key;
+using search_key::key_value;
+using search_key::kNoKey;
+using search_key::make_key;
+// The bank index of a key.
+inline std::size_t key_index(Key key) {
+  return std::size_t(search_key::key_position(key));
 }
 
 // best = min(best, key), shared between threads.
@@ -74,7 +70,7 @@ NearestImage nearest_image(const SlabImage& query, std::span<const SlabImage* co
     for_ranges(count, options.parallel, [&](std::size_t begin, std::size_t end) {
       Key local = kNoKey;
       for (std::size_t i = begin; i < end; ++i)
-        local = std::min(local, make_key(bish(query, *bank[i], bish_options), i));
+        local = std::min(local, make_key(bish(query, *bank[i], bish_options), int(i)));
       lower_to(best, local);
       evaluated.fetch_add(std::int64_t(end - begin), std::memory_order_relaxed);
     });
@@ -86,7 +82,7 @@ NearestImage nearest_image(const SlabImage& query, std::span<const SlabImage* co
     std::vector<Key> bounds(count);
     for_ranges(count, options.parallel, [&](std::size_t begin, std::size_t end) {
       for (std::size_t i = begin; i < end; ++i)
-        bounds[i] = make_key(bish_lower_bound(query, *bank[i], bish_options), i);
+        bounds[i] = make_key(bish_lower_bound(query, *bank[i], bish_options), int(i));
     });
     // The few least bounds first: they usually hold the answer, and then the scan below
     // evaluates little more than the candidates whose bound lies below it.
@@ -94,8 +90,8 @@ NearestImage nearest_image(const SlabImage& query, std::span<const SlabImage* co
     std::nth_element(bounds.begin(), bounds.begin() + std::ptrdiff_t(seeds - 1), bounds.end());
     Key seeded = kNoKey;
     for (std::size_t k = 0; k < seeds; ++k) {
-      const std::size_t i = std::size_t(key_index(bounds[k]));
-      seeded = std::min(seeded, make_key(bish(query, *bank[i], bish_options), i));
+      const std::size_t i = key_index(bounds[k]);
+      seeded = std::min(seeded, make_key(bish(query, *bank[i], bish_options), int(i)));
     }
     best.store(seeded, std::memory_order_relaxed);
     evaluated.store(std::int64_t(seeds), std::memory_order_relaxed);
@@ -104,8 +100,8 @@ NearestImage nearest_image(const SlabImage& query, std::span<const SlabImage* co
       for (std::size_t k = seeds + begin; k < seeds + end; ++k) {
         const Key bound = bounds[k];
         if (bound > best.load(std::memory_order_relaxed)) continue;
-        const std::size_t i = std::size_t(key_index(bound));
-        lower_to(best, make_key(bish(query, *bank[i], bish_options), i));
+        const std::size_t i = key_index(bound);
+        lower_to(best, make_key(bish(query, *bank[i], bish_options), int(i)));
         ++local_evaluated;
       }
       evaluated.fetch_add(local_evaluated, std::memory_order_relaxed);
@@ -114,7 +110,7 @@ NearestImage nearest_image(const SlabImage& query, std::span<const SlabImage* co
 
   if (stats != nullptr) stats->evaluated += evaluated.load();
   const Key answer = best.load();
-  return {key_index(answer), key_value(answer)};
+  return {int(key_index(answer)), key_value(answer)};
 }
 
 }  // namespace partgrasp
