@@ -124,8 +124,7 @@ BENCHMARK(BM_BishPair)->Unit(benchmark::kMicrosecond);
 void BM_NearestImage(benchmark::State& state) {
   // One query view against the whole dataset bank; items = bank pairs per second.
   const Fixture& f = fixture();
-  std::vector<const SlabImage*> bank;
-  for (const DatasetImage& im : f.dataset.images) bank.push_back(&im.slabs);
+  const std::vector<const SlabImage*> bank = f.dataset.bank();
   SearchOptions o;
   o.bish = f.dataset.params.bish_options();
   o.prune = state.range(0) != 0;
@@ -154,8 +153,7 @@ void BM_NearestImageCuda(benchmark::State& state) {
     return;
   }
   const Fixture& f = fixture();
-  std::vector<const SlabImage*> bank;
-  for (const DatasetImage& im : f.dataset.images) bank.push_back(&im.slabs);
+  const std::vector<const SlabImage*> bank = f.dataset.bank();
   const CudaImageBank device_bank(bank);
   SearchOptions o;
   o.bish = f.dataset.params.bish_options();

@@ -21,9 +21,7 @@ int main(int argc, char** argv) {
     const partgrasp::BishPaParams params = partgrasp::bish_pa_params("P1");
     const partgrasp::PartDataset ds = partgrasp::build_part_dataset(
         partgrasp::load_psb_clouds(argv[1], categories, {}, params), params);
-    std::vector<const partgrasp::SlabImage*> images;
-    for (const partgrasp::DatasetImage& image : ds.images) images.push_back(&image.slabs);
-    const partgrasp::FlatSlabBank bank = partgrasp::make_flat_bank(images);
+    const partgrasp::FlatSlabBank bank = partgrasp::make_flat_bank(ds.bank());
     partgrasp::test::save_flat_bank(bank, argv[2]);
     std::cout << argv[2] << ": " << bank.images() << " images of " << ds.clouds.size()
               << " PSB clouds, " << bank.bytes() << " bytes\n";

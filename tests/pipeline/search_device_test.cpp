@@ -28,12 +28,6 @@ SurfelCloud unlabelled(const LabelledCloud& c) {
   return s;
 }
 
-std::vector<const SlabImage*> dataset_images(const PartDataset& ds) {
-  std::vector<const SlabImage*> out;
-  for (const DatasetImage& image : ds.images) out.push_back(&image.slabs);
-  return out;
-}
-
 TEST(SearchDevice, NamesAndTheFallbackThatSaysWhy) {
   EXPECT_EQ(search_device_from_string("cpu"), SearchDevice::cpu);
   EXPECT_EQ(search_device_from_string("cuda"), SearchDevice::cuda);
@@ -109,7 +103,7 @@ TEST(SearchDevice, FlatCodeEqualsBishOnPsbImages) {
   const BishPaParams params = bish_pa_params("P1");
   const PartDataset ds =
       build_part_dataset(load_psb_clouds(psb, {"Cup"}, {21, 22, 23, 24}, params), params);
-  const std::vector<const SlabImage*> images = dataset_images(ds);
+  const std::vector<const SlabImage*> images = ds.bank();
   ASSERT_GE(images.size(), 100u);
   const FlatSlabBank flat = make_flat_bank(images);
   int pairs = 0;

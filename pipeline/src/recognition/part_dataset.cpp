@@ -66,6 +66,12 @@ std::vector<const SlabImage*> PartDataset::bank(std::span<const std::int32_t> im
   for (std::int32_t id : image_ids) out.push_back(&images.at(id).slabs);
   return out;
 }
+std::vector<const SlabImage*> PartDataset::bank() const {
+  std::vector<const SlabImage*> out;
+  out.reserve(images.size());
+  for (const DatasetImage& image : images) out.push_back(&image.slabs);
+  return out;
+}
 std::vector<const SlabImage*> PartDataset::category_bank(int category) const {
   return bank(category_image_ids(category));
 }

@@ -18,11 +18,8 @@ SearchDevice search_device_from_string(std::string_view name) {
 
 const CudaImageBank& gpu_images(const PartDataset& dataset) {
   const std::shared_ptr<const CudaImageBank> bank = dataset.gpu.get([&] {
-    std::vector<const SlabImage*> images;
-    images.reserve(dataset.images.size());
-    for (const DatasetImage& image : dataset.images) images.push_back(&image.slabs);
     try {
-      return std::make_shared<const CudaImageBank>(images);
+      return std::make_shared<const CudaImageBank>(dataset.bank());
     } catch (const CudaUnavailable& e) {
       throw Unavailable(e.what());
     }

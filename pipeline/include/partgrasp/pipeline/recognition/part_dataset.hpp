@@ -95,6 +95,8 @@ struct PartDataset {
   std::vector<std::int32_t> prototype_image_ids(int category) const;
   // Pointers to the slabs of the given images, in order (for callers that keep the ids too).
   std::vector<const SlabImage*> bank(std::span<const std::int32_t> image_ids) const;
+  // Pointers to every image, entry i being images[i] (the GPU upload's order).
+  std::vector<const SlabImage*> bank() const;
 
   GpuImageCache gpu;  // `images` on the GPU once a search has run there
 };
