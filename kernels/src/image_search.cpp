@@ -113,4 +113,27 @@ NearestImage nearest_image(const SlabImage& query, std::span<const SlabImage* co
   return {int(key_index(answer)), key_value(answer)};
 }
 
+NearestImage nearest_query(std::span<const SlabImage* const> queries, const SlabImage& image,
+                           const SearchOptions& options, SearchStats* stats) {
+  if (queries.size() > std::size_t(INT_MAX))
+    throw std::invalid_argument("nearest_query: " + std::to_string(queries.size()) +
+                                " queries, at most INT_MAX");
+  NearestImage best;
+  std::int64_t evaluated = 0;
+  for (std::size_t q = 0; q < queries.size(); ++q) {
+    if (queries[q] == nullptr)
+      throw std::invalid_argument("nearest_query: query " + std::to_string(q) + " is null");
+    // Strictly lower values only: a later query that ties keeps the earlier one.
+    if (options.prune && bish_lower_bound(*queries[q], image, options.bish) >= best.value) continue;
+    ++evaluated;
+    const int value = bish(*queries[q], image, options.bish);
+    if (value < best.value) best = {int(q), value};
+  }
+  if (stats != nullptr) {
+    stats->candidates += std::int64_t(queries.size());
+    stats->evaluated += evaluated;
+  }
+  return best;
+}
+
 }  // namespace partgrasp

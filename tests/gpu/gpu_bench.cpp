@@ -205,15 +205,8 @@ int main(int argc, char** argv) {
     for (std::size_t j = 0; j < bank.size(); ++j) all[j] = std::int32_t(j);
     std::vector<pg::NearestImage> cpu_rev(bank.size());
     reverse.cpu_s = median_seconds(3, [&] {
-      // categorizer.cpp's reverse_sum(): the queries in order, pruned by the lower bound.
       tbb::parallel_for(std::size_t{0}, bank.size(), [&](std::size_t j) {
-        pg::NearestImage best;
-        for (std::size_t q = 0; q < queries.size(); ++q) {
-          if (pg::bish_lower_bound(*queries[q], *bank[j], options.bish) >= best.value) continue;
-          const int value = pg::bish(*queries[q], *bank[j], options.bish);
-          if (value < best.value) best = {int(q), value};
-        }
-        cpu_rev[j] = best;
+        cpu_rev[j] = pg::nearest_query(queries, *bank[j], options);
       });
     });
     if (device_bank) {

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <climits>
 
 #include <tbb/parallel_for.h>
 
@@ -15,18 +14,13 @@ namespace {
 
 // Σ_{G′ ∈ bank} min_k BiSH(G_k, G′): the reverse half of eq. (3), the test image first as
 // always (spec §4). Pruned per G′ by the lower bound, exactly.
-std::int64_t reverse_sum(std::span<const SlabImage> test, std::span<const SlabImage* const> bank,
-                         const BishOptions& bish_options, bool prune, std::int64_t& evaluated) {
+std::int64_t reverse_sum(std::span<const SlabImage* const> test,
+                         std::span<const SlabImage* const> bank, const SearchOptions& search,
+                         std::int64_t& evaluated) {
   std::int64_t sum = 0;
-  for (const SlabImage* g : bank) {
-    int best = INT_MAX;
-    for (const SlabImage& t : test) {
-      if (prune && bish_lower_bound(t, *g, bish_options) >= best) continue;
-      ++evaluated;
-      best = std::min(best, bish(t, *g, bish_options));
-    }
-    sum += best;
-  }
+  SearchStats stats;
+  for (const SlabImage* g : bank) sum += nearest_query(test, *g, search, &stats).value;
+  evaluated += stats.evaluated;
   return sum;
 }
 
@@ -105,8 +99,10 @@ Categorization categorize(const PartDataset& ds, const TestViews& test,
         for (std::int32_t j = sub_banks[c]; j < sub_banks[c + 1]; ++j) reverse[c] += hits[j].value;
       evaluated[0] = s.evaluated;
     } else {
+      std::vector<const SlabImage*> test_views;
+      for (const SlabImage& view : test.slabs) test_views.push_back(&view);
       tbb::parallel_for(0, categories, [&](int c) {
-        reverse[c] = reverse_sum(test.slabs, banks[c], search.bish, options.prune, evaluated[c]);
+        reverse[c] = reverse_sum(test_views, banks[c], search, evaluated[c]);
       });
     }
     for (int c = 0; c < categories; ++c) {

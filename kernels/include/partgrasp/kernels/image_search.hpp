@@ -34,4 +34,12 @@ struct SearchOptions {
 NearestImage nearest_image(const SlabImage& query, std::span<const SlabImage* const> bank,
                            const SearchOptions& options = {}, SearchStats* stats = nullptr);
 
+// The reverse search, for the reverse sum of BiSH_s (eq. (3)): the query q of least
+// BiSH(*queries[q], image), the query still BiSH's first image, ties to the lowest q; {-1,
+// INT_MAX} without queries. options.prune skips a query whose lower bound cannot beat the best
+// (the same answer). Runs on the calling thread: options.parallel is ignored, as queries are few.
+// CudaImageBank::nearest_queries() is its GPU counterpart.
+NearestImage nearest_query(std::span<const SlabImage* const> queries, const SlabImage& image,
+                           const SearchOptions& options = {}, SearchStats* stats = nullptr);
+
 }  // namespace partgrasp
