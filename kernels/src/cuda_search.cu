@@ -8,6 +8,7 @@
 #include <climits>
 #include <cstring>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <utility>
 
@@ -317,10 +318,10 @@ struct CudaImageBank::Impl {
   // What one call searches, in the forms of flat::Search.
   struct Request {
     std::span<const SlabImage* const> queries;
-    const std::int32_t* candidates;           // null: the whole bank
-    std::size_t count;                        // candidates
-    std::span<const std::int32_t> sub_banks;  // empty: one bank; else S + 1 offsets
-    bool reverse;                             // the nearest query of each candidate
+    const std::int32_t* candidates;                          // null: the whole bank
+    std::size_t count;                                       // candidates
+    std::optional<std::span<const std::int32_t>> sub_banks;  // none: one bank; else S + 1 offsets
+    bool reverse;                                            // the nearest query of each candidate
   };
   std::vector<NearestImage> search(const Request& request, const SearchOptions& options,
                                    SearchStats* stats) const;
@@ -350,22 +351,23 @@ std::size_t CudaImageBank::device_bytes() const {
 std::vector<NearestImage> CudaImageBank::nearest(std::span<const SlabImage* const> queries,
                                                  const SearchOptions& options,
                                                  SearchStats* stats) const {
-  return impl_->search({queries, nullptr, std::size_t(impl_->images), {}, false}, options, stats);
+  return impl_->search({queries, nullptr, std::size_t(impl_->images), std::nullopt, false}, options,
+                       stats);
 }
 
 std::vector<NearestImage> CudaImageBank::nearest(std::span<const SlabImage* const> queries,
                                                  std::span<const std::int32_t> candidates,
                                                  const SearchOptions& options,
                                                  SearchStats* stats) const {
-  return impl_->search({queries, impl_->checked(candidates), candidates.size(), {}, false}, options,
-                       stats);
+  return impl_->search(
+      {queries, impl_->checked(candidates), candidates.size(), std::nullopt, false}, options,
+      stats);
 }
 
 std::vector<NearestImage> CudaImageBank::nearest_per_sub_bank(
     std::span<const SlabImage* const> queries, std::span<const std::int32_t> candidates,
     std::span<const std::int32_t> sub_banks, const SearchOptions& options,
     SearchStats* stats) const {
-  check_sub_banks(sub_banks, candidates.size(), "cuda search");
   return impl_->search({queries, impl_->checked(candidates), candidates.size(), sub_banks, false},
                        options, stats);
 }
@@ -374,8 +376,8 @@ std::vector<NearestImage> CudaImageBank::nearest_queries(std::span<const SlabIma
                                                          std::span<const std::int32_t> candidates,
                                                          const SearchOptions& options,
                                                          SearchStats* stats) const {
-  return impl_->search({queries, impl_->checked(candidates), candidates.size(), {}, true}, options,
-                       stats);
+  return impl_->search({queries, impl_->checked(candidates), candidates.size(), std::nullopt, true},
+                       options, stats);
 }
 
 const std::int32_t* CudaImageBank::Impl::checked(std::span<const std::int32_t> candidates) const {
@@ -399,14 +401,14 @@ std::vector<NearestImage> CudaImageBank::Impl::search(const Request& request,
     throw std::invalid_argument("cuda search: " + std::to_string(count) + " candidates and " +
                                 std::to_string(queries.size()) + " queries, at most INT_MAX each");
   // Rows are what the nearest is sought for; each is compared with its columns (flat::Search).
-  const std::size_t sub_banks = request.sub_banks.empty() ? 1 : request.sub_banks.size() - 1;
+  std::size_t rows = request.reverse ? count : queries.size();
   std::size_t columns = request.reverse ? queries.size() : count;
-  if (!request.sub_banks.empty()) {
-    columns = 0;
-    for (std::size_t b = 0; b < sub_banks; ++b)
-      columns = std::max(columns, std::size_t(request.sub_banks[b + 1] - request.sub_banks[b]));
+  const std::span<const std::int32_t> offsets =
+      request.sub_banks.value_or(std::span<const std::int32_t>{});
+  if (request.sub_banks) {
+    columns = std::size_t(check_sub_banks(offsets, count, "cuda search"));
+    rows = (offsets.size() - 1) * queries.size();
   }
-  const std::size_t rows = request.reverse ? count : sub_banks * queries.size();
   if (rows > std::size_t(INT_MAX))
     throw std::invalid_argument("cuda search: " + std::to_string(rows) + " rows, at most INT_MAX");
   std::vector<NearestImage> out(rows);
@@ -424,7 +426,7 @@ std::vector<NearestImage> CudaImageBank::Impl::search(const Request& request,
   Layout layout;
   const Placement placement = place(flat_queries, layout);
   const std::size_t o_candidates = layout.add<std::int32_t>(whole_bank ? 0 : count);
-  const std::size_t o_sub_banks = layout.add<std::int32_t>(request.sub_banks.size());
+  const std::size_t o_sub_banks = layout.add<std::int32_t>(offsets.size());
   const std::size_t upload = layout.size;
   const std::size_t o_result = layout.add<Key>(2 * per_launch);
   const unsigned groups = unsigned(flat::seed_groups(int(columns)));  // pass 1's blocks a row
@@ -438,9 +440,9 @@ std::vector<NearestImage> CudaImageBank::Impl::search(const Request& request,
   stage(flat_queries, placement, w->staging.data());
   if (!whole_bank)
     std::memcpy(w->staging.data() + o_candidates, request.candidates, count * sizeof(std::int32_t));
-  if (!request.sub_banks.empty())
-    std::memcpy(w->staging.data() + o_sub_banks, request.sub_banks.data(),
-                request.sub_banks.size() * sizeof(std::int32_t));
+  if (!offsets.empty())
+    std::memcpy(w->staging.data() + o_sub_banks, offsets.data(),
+                offsets.size() * sizeof(std::int32_t));
   PARTGRASP_CUDA_CHECK(
       cudaMemcpyAsync(device, w->staging.data(), upload, cudaMemcpyHostToDevice, s));
 
@@ -453,7 +455,7 @@ std::vector<NearestImage> CudaImageBank::Impl::search(const Request& request,
   flat::Search args{view_at(device, placement),
                     bank,
                     whole_bank ? nullptr : at<std::int32_t>(device, o_candidates),
-                    request.sub_banks.empty() ? nullptr : at<std::int32_t>(device, o_sub_banks),
+                    offsets.empty() ? nullptr : at<std::int32_t>(device, o_sub_banks),
                     int(columns),
                     int(queries.size()),
                     0,

@@ -156,16 +156,20 @@ flat::Search make_search(const FlatSlabBank& queries, const FlatSlabBank& bank,
 
 }  // namespace
 
-void check_sub_banks(std::span<const std::int32_t> sub_banks, std::size_t candidates,
-                     const char* who) {
+int check_sub_banks(std::span<const std::int32_t> sub_banks, std::size_t candidates,
+                    const char* who) {
   if (sub_banks.empty() || sub_banks.front() != 0 || std::size_t(sub_banks.back()) != candidates)
     throw std::invalid_argument(std::string(who) + ": sub-bank offsets must run from 0 to " +
                                 std::to_string(candidates) + " (the candidates)");
-  for (std::size_t s = 0; s + 1 < sub_banks.size(); ++s)
+  int largest = 0;
+  for (std::size_t s = 0; s + 1 < sub_banks.size(); ++s) {
     if (sub_banks[s + 1] < sub_banks[s])
       throw std::invalid_argument(std::string(who) + ": sub-bank " + std::to_string(s) +
                                   " ends at " + std::to_string(sub_banks[s + 1]) +
                                   " before it begins at " + std::to_string(sub_banks[s]));
+    largest = std::max(largest, sub_banks[s + 1] - sub_banks[s]);
+  }
+  return largest;
 }
 
 std::vector<NearestImage> flat_nearest(const FlatSlabBank& queries, const FlatSlabBank& bank,
@@ -188,12 +192,9 @@ std::vector<NearestImage> flat_nearest_per_sub_bank(const FlatSlabBank& queries,
                                                     const SearchOptions& options,
                                                     std::uint64_t order_seed, SearchStats* stats) {
   for (const std::int32_t c : candidates) check_index(bank, c, "candidate");
-  check_sub_banks(sub_banks, candidates.size(), "flat search");
-  int most = 0;
-  for (std::size_t s = 0; s + 1 < sub_banks.size(); ++s)
-    most = std::max(most, sub_banks[s + 1] - sub_banks[s]);
+  const int largest = check_sub_banks(sub_banks, candidates.size(), "flat search");
   const flat::Search search =
-      make_search(queries, bank, candidates.data(), sub_banks.data(), most, options, false);
+      make_search(queries, bank, candidates.data(), sub_banks.data(), largest, options, false);
   return run_passes(search, int(sub_banks.size() - 1) * queries.images(), options.prune, order_seed,
                     stats);
 }

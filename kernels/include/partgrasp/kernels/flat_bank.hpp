@@ -39,9 +39,10 @@ struct FlatSlabBank {
 FlatSlabBank make_flat_bank(std::span<const SlabImage* const> images);
 
 // Sub-bank offsets (CudaImageBank::nearest_per_sub_bank): S + 1 ascending offsets from 0 to
-// `candidates`. Throws std::invalid_argument, prefixed with `who`, otherwise.
-void check_sub_banks(std::span<const std::int32_t> sub_banks, std::size_t candidates,
-                     const char* who);
+// `candidates`. Returns the largest sub-bank's size (the columns of the search's rows); throws
+// std::invalid_argument, prefixed with `who`, otherwise.
+int check_sub_banks(std::span<const std::int32_t> sub_banks, std::size_t candidates,
+                    const char* who);
 
 // BiSH(test image `t` of `tests`, dataset image `d` of `data`), computed by the flat per-pair code
 // (the same number as bish() on the original images).
