@@ -59,7 +59,8 @@ bool equal(const std::vector<pg::NearestImage>& a, const std::vector<pg::Nearest
   return true;
 }
 
-// One call shape of the search beside the main one: its pairs, and seconds on either side.
+// One call shape of the search: its pairs, seconds on either side, and whether the GPU's answers
+// were the CPU's.
 struct Shape {
   std::string what;
   double pairs = 0, cpu_s = 0, gpu_s = 0;
@@ -128,14 +129,16 @@ int main(int argc, char** argv) {
   std::vector<const pg::SlabImage*> queries, bank;
   for (std::size_t i = 0; i < images.size(); ++i)
     (i % 40 == 7 && queries.size() < 40 ? queries : bank).push_back(&images[i]);
-  const double pairs = double(queries.size()) * double(bank.size());
+  Shape whole{std::to_string(queries.size()) + " queries x " + std::to_string(bank.size()) + " " +
+                  bank_name + " images",
+              double(queries.size()) * double(bank.size())};
 
   pg::SearchOptions options;
   options.bish = {false, true};  // clean DP, both directions: the default of the main build
   options.parallel = false;      // parallel over queries, as categorisation and segmentation do
   std::vector<pg::NearestImage> cpu(queries.size());
   std::vector<pg::SearchStats> cpu_stats(queries.size());
-  const double cpu_s = median_seconds(3, [&] {
+  whole.cpu_s = median_seconds(3, [&] {
     tbb::parallel_for(std::size_t{0}, queries.size(), [&](std::size_t q) {
       cpu_stats[q] = {};
       cpu[q] = pg::nearest_image(*queries[q], bank, options, &cpu_stats[q]);
@@ -149,39 +152,36 @@ int main(int argc, char** argv) {
                    &pass_stats);
 
   const pg::CudaDeviceInfo info = pg::cuda_device_info();
-  double gpu_s = 0, upload_s = 0;
+  double upload_s = 0;
   std::int64_t gpu_evaluated = 0;
-  bool same = false;
   std::unique_ptr<pg::CudaImageBank> device_bank;
   if (info.available) {
     upload_s = seconds_of([&] { device_bank = std::make_unique<pg::CudaImageBank>(bank); });
     std::vector<pg::NearestImage> gpu;
-    gpu_s = median_seconds(5, [&] { gpu = device_bank->nearest(queries, options); });
+    whole.gpu_s = median_seconds(5, [&] { gpu = device_bank->nearest(queries, options); });
     pg::SearchStats gpu_stats;
     device_bank->nearest(queries, options, &gpu_stats);
     gpu_evaluated = gpu_stats.evaluated;
-    same = equal(gpu, cpu);
+    whole.same = equal(gpu, cpu);
   }
 
   // ---- the two other call shapes of categorisation, on the same bank ----
   // 19 sub-banks of 80 images (PSB's categories with 2 prototype clouds of 40 views each), every
   // query against each in one call.
-  std::vector<std::int32_t> sub_ids, sub_banks = {0};
+  pg::test::SubBanks sub;
   const std::size_t stride = bank.size() / 19;
   for (std::size_t b = 0; b < 19; ++b) {
     for (std::size_t j = 0; j < 80 && b * stride + j < bank.size(); ++j)
-      sub_ids.push_back(std::int32_t(b * stride + j));
-    sub_banks.push_back(std::int32_t(sub_ids.size()));
+      sub.candidates.push_back(std::int32_t(b * stride + j));
+    sub.offsets.push_back(std::int32_t(sub.candidates.size()));
   }
   Shape per_sub_bank{std::to_string(queries.size()) +
                          " queries x 19 sub-banks of 80 images, one call (categorisation)",
-                     double(queries.size()) * double(sub_ids.size())};
+                     double(queries.size()) * double(sub.candidates.size())};
   {
-    std::vector<std::vector<const pg::SlabImage*>> subs(19);
-    for (std::size_t b = 0; b < 19; ++b)
-      for (std::int32_t j = sub_banks[b]; j < sub_banks[b + 1]; ++j)
-        subs[b].push_back(bank[sub_ids[j]]);
-    std::vector<pg::NearestImage> cpu_sub(19 * queries.size());
+    std::vector<std::vector<const pg::SlabImage*>> subs;
+    for (std::size_t b = 0; b < sub.count(); ++b) subs.push_back(sub.images(b, bank));
+    std::vector<pg::NearestImage> cpu_sub(sub.count() * queries.size());
     per_sub_bank.cpu_s = median_seconds(3, [&] {
       tbb::parallel_for(std::size_t{0}, cpu_sub.size(), [&](std::size_t r) {
         cpu_sub[r] =
@@ -191,7 +191,7 @@ int main(int argc, char** argv) {
     if (device_bank) {
       std::vector<pg::NearestImage> gpu;
       per_sub_bank.gpu_s = median_seconds(5, [&] {
-        gpu = device_bank->nearest_per_sub_bank(queries, sub_ids, sub_banks, options);
+        gpu = device_bank->nearest_per_sub_bank(queries, sub.candidates, sub.offsets, options);
       });
       per_sub_bank.same = equal(gpu, cpu_sub);
     }
@@ -199,7 +199,7 @@ int main(int argc, char** argv) {
   // The reverse sum of BiSH_s over the whole bank: each image's nearest query.
   Shape reverse{"reverse: " + std::to_string(bank.size()) + " images x " +
                     std::to_string(queries.size()) + " queries, each image's nearest (BiSH_s)",
-                pairs};
+                whole.pairs};
   {
     std::vector<std::int32_t> all(bank.size());
     for (std::size_t j = 0; j < bank.size(); ++j) all[j] = std::int32_t(j);
@@ -253,26 +253,22 @@ int main(int argc, char** argv) {
   std::printf("## GPU check benchmark\n\nGPU: %s; CPU side on %d threads.\n\n", device.c_str(),
               threads);
   std::printf("| what | CPU | GPU | ratio |\n|---|---|---|---|\n");
-  std::printf("| BiSH search, %zu queries x %zu %s images: pairs/s | %.3g | %s | %s |\n",
-              queries.size(), bank.size(), bank_name.c_str(), pairs / cpu_s,
-              info.available ? std::to_string(pairs / gpu_s).c_str() : "-",
-              info.available ? (std::to_string(cpu_s / gpu_s) + "x").c_str() : "-");
-  std::printf("%s%s", per_sub_bank.row(info.available).c_str(),
-              reverse.row(info.available).c_str());
+  for (const Shape* shape : {&whole, &per_sub_bank, &reverse})
+    std::printf("%s", shape->row(info.available).c_str());
   std::printf("| project %zu views 256^2, 50 k surfels: ms | %.2f | %s | %s |\n", views.size(),
               1e3 * splat_s, egl_s > 0 ? std::to_string(1e3 * egl_s).c_str() : "-",
               egl_s > 0 ? (std::to_string(splat_s / egl_s) + "x").c_str() : "-");
   std::printf(
       "\nPairs evaluated (the rest pruned by the lower bound): CPU search %lld (%.3f%%), "
       "the GPU's passes %lld (%.3f%%) on the host, %s on the GPU.\n",
-      (long long)cpu_evaluated, 100.0 * double(cpu_evaluated) / pairs,
-      (long long)pass_stats.evaluated, 100.0 * double(pass_stats.evaluated) / pairs,
+      (long long)cpu_evaluated, 100.0 * double(cpu_evaluated) / whole.pairs,
+      (long long)pass_stats.evaluated, 100.0 * double(pass_stats.evaluated) / whole.pairs,
       info.available ? std::to_string(gpu_evaluated).c_str() : "-");
   std::printf(
       "\nThe 40 views' index and depth planes are %.1f MB, what a GPU backend reads back; one "
       "host copy of them takes %.2f ms here.\n",
       plane_bytes / 1e6, 1e3 * copy_s);
-  const bool all_same = same && per_sub_bank.same && reverse.same;
+  const bool all_same = whole.same && per_sub_bank.same && reverse.same;
   std::printf(
       "\nCUDA answers equal the CPU's on every query of the three searches: %s. Bank "
       "upload %.3f s. EGL: %s\n",
@@ -283,12 +279,12 @@ int main(int argc, char** argv) {
     out << "{\"device\": " << json_string(device) << ", \"cpu_threads\": " << threads
         << ", \"search\": {\"bank\": " << json_string(bank_name)
         << ", \"queries\": " << queries.size() << ", \"bank_images\": " << bank.size()
-        << ", \"cpu_pairs_per_s\": " << pairs / cpu_s
-        << ", \"gpu_pairs_per_s\": " << (info.available ? pairs / gpu_s : 0)
+        << ", \"cpu_pairs_per_s\": " << whole.pairs / whole.cpu_s
+        << ", \"gpu_pairs_per_s\": " << (whole.gpu_s > 0 ? whole.pairs / whole.gpu_s : 0)
         << ", \"cpu_evaluated\": " << cpu_evaluated
         << ", \"passes_evaluated_host\": " << pass_stats.evaluated
         << ", \"gpu_evaluated\": " << gpu_evaluated << ", \"gpu_upload_s\": " << upload_s
-        << ", \"same_answers\": " << (same ? "true" : "false")
+        << ", \"same_answers\": " << (whole.same ? "true" : "false")
         << "}, \"per_sub_bank\": " << per_sub_bank.json() << ", \"reverse\": " << reverse.json()
         << ", \"projection\": {\"views\": " << views.size()
         << ", \"surfels\": 50000, \"cpu_ms\": " << 1e3 * splat_s << ", \"egl_ms\": " << 1e3 * egl_s
