@@ -14,7 +14,8 @@
 # The check then builds tests/gpu (a standalone CMake project: the kernels with the CUDA search,
 # the projection part of the engine, the GPU tests and the benchmark) and runs
 #   kernels_flat_bank_test     the per-pair device code on the host, against bish()
-#   kernels_cuda_search_test   CUDA = CPU search on 320 000 random pairs per option set
+#   kernels_cuda_search_test   CUDA = CPU search on 40 000 random pairs x 8 option sets, and
+#                              the sub-bank and reverse searches against their definitions
 #   gpu_psb_search_test        CUDA = CPU search on PSB images (1520 x 13 680 pairs)
 #   engine_projector_egl_test  the EGL backend (device platform on NVIDIA) against the CPU
 #   gpu_bench                  pairs/s and projection times, CPU side on 2 threads
