@@ -5,6 +5,12 @@ if(PARTGRASP_WITH_EGL)
 else()
   list(FILTER engine_sources EXCLUDE REGEX "(projector_egl|egl_context)\\.cpp$")
 endif()
+# The CUDA splatter (backend "cuda", docs/gpu.md) with CUDA; projector_cuda.cpp reports it
+# unavailable otherwise. -fmad=false: its q_z must round as the CPU splatter's does.
+if(PARTGRASP_CUDA)
+  list(APPEND engine_sources ${CMAKE_CURRENT_SOURCE_DIR}/src/cuda_splatter.cu)
+  set_source_files_properties(src/cuda_splatter.cu PROPERTIES COMPILE_OPTIONS "-fmad=false")
+endif()
 add_library(partgrasp_engine ${engine_sources})
 add_library(partgrasp::engine ALIAS partgrasp_engine)
 set_target_properties(partgrasp_engine PROPERTIES EXPORT_NAME engine OUTPUT_NAME partgrasp_engine)
@@ -18,6 +24,9 @@ target_link_libraries(partgrasp_engine
 target_include_directories(partgrasp_engine SYSTEM PRIVATE ${PCL_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(partgrasp_engine PRIVATE ${PCL_DEFINITIONS}
   PARTGRASP_VERSION="${PROJECT_VERSION}")
+if(PARTGRASP_CUDA)
+  partgrasp_link_cuda_search(partgrasp_engine)
+endif()
 if(PARTGRASP_WITH_EGL)
   target_link_libraries(partgrasp_engine PRIVATE OpenGL::EGL OpenGL::OpenGL)
   target_compile_definitions(partgrasp_engine PRIVATE PARTGRASP_HAVE_EGL=1)

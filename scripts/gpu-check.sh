@@ -18,6 +18,8 @@
 #                              the sub-bank and reverse searches against their definitions
 #   gpu_psb_search_test        CUDA = CPU search on PSB images (1520 x 13 680 pairs)
 #   engine_projector_egl_test  the EGL backend (device platform on NVIDIA) against the CPU
+#   engine_projector_cuda_test the CUDA splatter = its passes on the host, bit for bit (5 scenes,
+#                              40 views each, and 50 000 surfels), and against the CPU
 #   gpu_bench                  pairs/s and projection times, CPU side on 2 threads
 # Logs (build.log, tests.log) and the benchmark's table and JSON go to $OUT when it is set (the
 # device tool, which brings back at most 8 files), else to build-gpu/.
@@ -124,7 +126,7 @@ check() {
   local t log="$out/tests.log"
   : >"$log"
   for t in kernels_flat_bank_test kernels_cuda_search_test gpu_psb_search_test \
-    engine_projector_egl_test; do
+    engine_projector_egl_test engine_projector_cuda_test; do
     echo "######## $t" >>"$log"
     local one="build-gpu/$t.log"
     if PARTGRASP_GPU_PSB_BANK="$root_dir/$dir/psb.bank" build-gpu/$t >"$one" 2>&1; then
@@ -135,7 +137,7 @@ check() {
       grep -E 'Failure|FAILED|Skipped' -A3 "$one" | head -30
       failed=1
     fi
-    grep -E '^\[ (egl|psb) \]|no GPU: ' "$one" | sort -u | head -8
+    grep -E '^\[ (egl|psb|passes/cpu) \]|no GPU: ' "$one" | sort -u | head -8
     cat "$one" >>"$log"
   done
 
@@ -161,8 +163,11 @@ print(f"- search, {gpu['search']['queries']} x {gpu['search']['bank_images']}:",
 for key in ("per_sub_bank", "reverse"):
     if key in gpu and key in cpu:
         print(f"- search, {key}:", ratio(gpu[key]["gpu_pairs_per_s"], cpu[key]["cpu_pairs_per_s"]))
-egl, splat = gpu["projection"]["egl_ms"], cpu["projection"]["cpu_ms"]
-print("- projection, 40 views:", ratio(splat, egl) if egl > 0 else "not measured", "(target 10x)")
+splat = cpu["projection"]["cpu_ms"]
+for backend in ("egl", "cuda"):
+    ms = gpu["projection"].get(backend + "_ms", 0)
+    print(f"- projection, 40 views, {backend}:", ratio(splat, ms) if ms > 0 else "not measured",
+          "(target 10x)")
 PY
   fi
   echo "gpu-check: $([ $failed -eq 0 ] && echo passed || echo FAILED) in $((SECONDS - start)) s"

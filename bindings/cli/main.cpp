@@ -146,6 +146,7 @@ int run_render(const RenderArgs& a) {
 
 int run_backends() {
   for (const auto& name : projector_names()) {
+    if (name == "cuda") continue;  // the device line below
     try {
       make_projector(name);
       std::cout << name << ": available\n";
@@ -153,7 +154,7 @@ int run_backends() {
       std::cout << name << ": unavailable (" << e.what() << ")\n";
     }
   }
-  // The search device (--device cuda): the BiSH search on an NVIDIA GPU.
+  // The GPU: the CUDA splatter (--backend cuda) and the BiSH search (--device cuda) run on it.
   const CudaDeviceInfo cuda = cuda_device_info();
   if (cuda.available)
     std::cout << "cuda: available (" << cuda.name << ", sm_" << cuda.compute_major
@@ -186,7 +187,7 @@ int main(int argc, char** argv) {
       ->add_option("--views", ra.views,
                    "40 (the reference grid), K (K views on a sphere), grid:SY,SZ or sphere:K")
       ->capture_default_str();
-  render->add_option("--backend", ra.backend, "cpu, embree or egl")->capture_default_str();
+  render->add_option("--backend", ra.backend, "cpu, embree, egl or cuda")->capture_default_str();
   render->add_option("--size", ra.size, "Image width and height in pixels")
       ->capture_default_str()
       ->check(CLI::Range(8, 4096));

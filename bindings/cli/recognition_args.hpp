@@ -45,7 +45,7 @@ struct QueryArgs {
         ->capture_default_str();
     c->add_option("--transfer", transfer, "Label transfer: clean or compat (quirk Q13)")
         ->capture_default_str();
-    c->add_option("--backend", backend, "Projection backend: cpu, embree or egl")
+    c->add_option("--backend", backend, "Projection backend: cpu, embree, egl or cuda")
         ->capture_default_str();
     c->add_option("--lambda", lambda, "Graph cut: weight of the smoothness term (spec §6)")
         ->capture_default_str()

@@ -12,11 +12,13 @@ std::unique_ptr<Projector> make_projector(std::string_view name) {
   if (name == "cpu") return detail::make_cpu_projector();
   if (name == "embree") return detail::make_embree_projector();
   if (name == "egl") return detail::make_egl_projector();
-  throw InvalidInput("projector '" + std::string(name) + "': unknown, expected cpu, embree or egl");
+  if (name == "cuda") return detail::make_cuda_projector();
+  throw InvalidInput("projector '" + std::string(name) +
+                     "': unknown, expected cpu, embree, egl or cuda");
 }
 
 std::vector<std::string> projector_names() {
-  return {"cpu", "embree", "egl"};
+  return {"cpu", "embree", "egl", "cuda"};
 }
 
 bool surfel_culled(const Eigen::Vector3f& p_C, const Eigen::Vector3f& n_C,

@@ -17,5 +17,6 @@ inline constexpr float kDepthTieTolerance = 1e-5f;
 std::unique_ptr<Projector> make_cpu_projector();
 std::unique_ptr<Projector> make_embree_projector();
 std::unique_ptr<Projector> make_egl_projector();
+std::unique_ptr<Projector> make_cuda_projector();
 
 }  // namespace partgrasp::detail

@@ -24,7 +24,7 @@ endif()
 
 execute_process(COMMAND ${EXE} render builtin:mug --out ${WORK}/cli_bad/out3 --backend vulkan
                 RESULT_VARIABLE rc ERROR_VARIABLE err OUTPUT_QUIET)
-if(NOT rc EQUAL 3 OR NOT err MATCHES "expected cpu, embree or egl")
+if(NOT rc EQUAL 3 OR NOT err MATCHES "expected cpu, embree, egl or cuda")
   message(FATAL_ERROR "unknown backend: exit ${rc}, expected 3; stderr: ${err}")
 endif()
 

@@ -1,7 +1,9 @@
-// The three projection backends against each other (architecture.md §4): on built-in shapes
-// and, when ../shared/data/psb is present, on PSB models, every pair must agree per view to
-// mask IoU >= 0.97 and index agreement >= 95 % on pixels that are foreground in both.
+// The projection backends against each other, and the cuda backend's passes run on the host
+// against all of them (architecture.md §4): on built-in shapes and, when ../shared/data/psb is
+// present, on PSB models, every pair must agree per view to mask IoU >= 0.97 and index
+// agreement >= 95 % on pixels that are foreground in both.
 #include <cstdlib>
+#include <iostream>
 #include <memory>
 #include <string>
 #include <vector>
@@ -14,6 +16,7 @@
 #include "partgrasp/engine/mesh_to_surfels.hpp"
 #include "partgrasp/engine/projector.hpp"
 #include "partgrasp/engine/psb.hpp"
+#include "partgrasp/engine/splat_passes.hpp"
 #include "partgrasp/engine/view_set.hpp"
 #include "test_support.hpp"
 
@@ -23,8 +26,9 @@ namespace {
 constexpr double kMinIoU = 0.97;
 constexpr double kMinIndexAgreement = 0.95;
 
-// All three backends. EGL must work on the CI machines (Mesa); a machine without it may set
-// PARTGRASP_ALLOW_NO_EGL=1 to compare the other two only.
+// Every backend that runs here. EGL must work on the CI machines (Mesa); a machine without it
+// may set PARTGRASP_ALLOW_NO_EGL=1 to compare the others only. "cuda" needs an NVIDIA GPU, which
+// CI machines lack: it takes part where one is (scripts/gpu-check.sh runs this test there).
 std::vector<std::unique_ptr<Projector>> all_backends() {
   std::vector<std::unique_ptr<Projector>> out;
   for (const auto& name : projector_names()) {
@@ -33,6 +37,10 @@ std::vector<std::unique_ptr<Projector>> all_backends() {
     } catch (const Unavailable& e) {
       const char* allow = std::getenv("PARTGRASP_ALLOW_NO_EGL");
       if (name == "egl" && allow && std::string(allow) == "1") continue;
+      if (name == "cuda") {
+        std::cout << "[ agreement ] cuda left out: " << e.what() << "\n";
+        continue;
+      }
       ADD_FAILURE() << name << " backend unavailable: " << e.what();
     }
   }
@@ -63,12 +71,18 @@ void expect_backends_agree(const SurfelCloud& cloud, const std::string& what,
   const Intrinsics K = Intrinsics::square(256);
   const auto views = make_views("grid", K, frame_cloud(cloud, K, CentreMode::paper));
   std::vector<ImageBatch> images;
-  for (const auto& b : backends) images.push_back(b->project(cloud, views, options));
-  for (std::size_t i = 0; i < backends.size(); ++i) {
-    for (std::size_t k = i + 1; k < backends.size(); ++k) {
+  std::vector<std::string> names;
+  for (const auto& b : backends) {
+    images.push_back(b->project(cloud, views, options));
+    names.emplace_back(b->name());
+  }
+  // The cuda backend's algorithm on the host, so that it is compared here without a GPU too.
+  images.push_back(project_by_passes(cloud, views, options));
+  names.emplace_back("cuda passes on the host");
+  for (std::size_t i = 0; i < images.size(); ++i) {
+    for (std::size_t k = i + 1; k < images.size(); ++k) {
       const Agreement g = compare(images[i], images[k]);
-      const std::string pair = what + ": " + std::string(backends[i]->name()) + " vs " +
-                               std::string(backends[k]->name());
+      const std::string pair = what + ": " + names[i] + " vs " + names[k];
       EXPECT_GE(g.min_iou, kMinIoU) << pair << ", view " << g.worst_iou_view;
       EXPECT_GE(g.min_index, kMinIndexAgreement) << pair << ", view " << g.worst_index_view;
       ::testing::Test::RecordProperty(pair + " min IoU", std::to_string(g.min_iou));

@@ -2,11 +2,14 @@
 # a machine that has CUDA and a GPU but none of partgrasp's other dependencies (no PCL, Embree,
 # OctoMap...). It compiles, from the same sources as the main build:
 #   - the kernels library with the CUDA search (all of kernels/),
-#   - the projection part of the engine (the CPU splatter and the EGL backend),
+#   - the projection part of the engine (the CPU splatter, the EGL backend and the CUDA
+#     splatter),
 # and the tests and the benchmark that need a GPU:
 #   - kernels_cuda_search_test, kernels_flat_bank_test (tests/kernels),
 #   - gpu_psb_search_test: CUDA = CPU search on PSB images (a bank exported by the main build),
 #   - engine_projector_egl_test (tests/engine): EGL device platform against the CPU splatter,
+#   - engine_projector_cuda_test (tests/engine): the CUDA splatter against its passes on the
+#     host (bit for bit) and against the CPU splatter,
 #   - gpu_bench: the issue's speed ratios, as a table and JSON.
 # Dependencies: TBB, Eigen 3.4, EGL + OpenGL headers and glvnd, GoogleTest's source
 # (-DGTEST_SOURCE_DIR), CUDA. gpu-check.sh brings Debian's packages of the first four along.
@@ -49,11 +52,16 @@ if(GPU_CHECK_CUDA)
 endif()
 
 set(engine_names camera error image_batch projector projector_cpu projector_egl egl_context
-    surfel_cloud threads view_set)
+    projector_cuda splat_passes surfel_cloud threads view_set)
 set(engine_sources ${CMAKE_CURRENT_SOURCE_DIR}/embree_absent.cpp)
 foreach(name IN LISTS engine_names)
   list(APPEND engine_sources ${ROOT}/engine/src/${name}.cpp)
 endforeach()
+if(GPU_CHECK_CUDA)
+  list(APPEND engine_sources ${ROOT}/engine/src/cuda_splatter.cu)
+  set_source_files_properties(${ROOT}/engine/src/cuda_splatter.cu PROPERTIES
+    COMPILE_OPTIONS "-fmad=false")
+endif()
 add_library(partgrasp_projection STATIC ${engine_sources})
 target_include_directories(partgrasp_projection PUBLIC ${ROOT}/engine/include
   PRIVATE ${ROOT}/engine/src)
@@ -63,6 +71,9 @@ target_compile_definitions(partgrasp_projection PRIVATE PARTGRASP_HAVE_EGL=1
   PARTGRASP_VERSION="gpu-check")
 set_source_files_properties(${ROOT}/engine/src/projector_cpu.cpp PROPERTIES
   COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
+if(GPU_CHECK_CUDA)
+  partgrasp_link_cuda_search(partgrasp_projection)
+endif()
 
 add_library(gpu_check_support STATIC ${ROOT}/tests/support/test_support.cpp)
 target_include_directories(gpu_check_support PUBLIC ${ROOT}/tests/support)
@@ -78,6 +89,7 @@ gpu_check_test(kernels_cuda_search_test ${ROOT}/tests/kernels/cuda_search_test.c
 gpu_check_test(kernels_flat_bank_test ${ROOT}/tests/kernels/flat_bank_test.cpp)
 gpu_check_test(gpu_psb_search_test ${CMAKE_CURRENT_SOURCE_DIR}/psb_search_test.cpp)
 gpu_check_test(engine_projector_egl_test ${ROOT}/tests/engine/projector_egl_test.cpp)
+gpu_check_test(engine_projector_cuda_test ${ROOT}/tests/engine/projector_cuda_test.cpp)
 target_include_directories(kernels_cuda_search_test PRIVATE ${ROOT}/tests/kernels)
 target_include_directories(kernels_flat_bank_test PRIVATE ${ROOT}/tests/kernels)
 target_include_directories(gpu_psb_search_test PRIVATE ${ROOT}/tests/kernels)

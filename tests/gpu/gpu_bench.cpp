@@ -1,6 +1,6 @@
 // The GPU check's benchmark (issue 12): the pairs/s of the CUDA nearest-image search against the
-// CPU search, and the time of projecting 40 views at 256² of 50 k surfels with the EGL backend
-// against the CPU splatter. The CPU side runs on --threads threads (default 2, the build
+// CPU search, and the time of projecting 40 views at 256² of 50 k surfels with the EGL and CUDA
+// backends against the CPU splatter. The CPU side runs on --threads threads (default 2, the build
 // machines' count) so that the ratios compare against the 2-core CPU path.
 //
 //   gpu_bench [--psb-bank FILE] [--threads N] [--json FILE]
@@ -14,6 +14,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -25,6 +26,7 @@
 #include "partgrasp/engine/egl_info.hpp"
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/engine/projector.hpp"
+#include "partgrasp/engine/splat_passes.hpp"
 #include "partgrasp/engine/threads.hpp"
 #include "partgrasp/engine/view_set.hpp"
 #include "partgrasp/kernels/cuda_search.hpp"
@@ -248,6 +250,24 @@ int main(int argc, char** argv) {
   } catch (const pg::Unavailable& e) {
     egl_note = std::string("unavailable: ") + e.what();
   }
+  // The CUDA splatter, whose images must equal its passes run on the host, bit for bit.
+  double cuda_s = 0;
+  bool cuda_same = true;
+  std::string cuda_note;
+  try {
+    const auto cuda = pg::make_projector("cuda");
+    pg::ImageBatch cuda_batch;
+    cuda_s = median_seconds(5, [&] { cuda->project_into(cloud, views, {}, cuda_batch); });
+    const pg::ImageBatch host = pg::project_by_passes(cloud, views);
+    cuda_same = cuda_batch.index == host.index && cuda_batch.mask == host.mask &&
+                cuda_batch.depth.size() == host.depth.size() &&
+                std::memcmp(cuda_batch.depth.data(), host.depth.data(),
+                            host.depth.size() * sizeof(float)) == 0;
+    cuda_note = cuda_same ? "images equal its passes on the host"
+                          : "images DIFFER from its passes on the host";
+  } catch (const pg::Unavailable& e) {
+    cuda_note = std::string("unavailable: ") + e.what();
+  }
 
   const std::string device = info.available ? info.name : "none (" + info.reason + ")";
   std::printf("## GPU check benchmark\n\nGPU: %s; CPU side on %d threads.\n\n", device.c_str(),
@@ -255,9 +275,11 @@ int main(int argc, char** argv) {
   std::printf("| what | CPU | GPU | ratio |\n|---|---|---|---|\n");
   for (const Shape* shape : {&whole, &per_sub_bank, &reverse})
     std::printf("%s", shape->row(info.available).c_str());
-  std::printf("| project %zu views 256^2, 50 k surfels: ms | %.2f | %s | %s |\n", views.size(),
-              1e3 * splat_s, egl_s > 0 ? std::to_string(1e3 * egl_s).c_str() : "-",
-              egl_s > 0 ? (std::to_string(splat_s / egl_s) + "x").c_str() : "-");
+  for (const auto& [backend, gpu_s] : {std::pair{"egl", egl_s}, std::pair{"cuda", cuda_s}})
+    std::printf("| project %zu views 256^2, 50 k surfels, %s: ms | %.2f | %s | %s |\n",
+                views.size(), backend, 1e3 * splat_s,
+                gpu_s > 0 ? std::to_string(1e3 * gpu_s).c_str() : "-",
+                gpu_s > 0 ? (std::to_string(splat_s / gpu_s) + "x").c_str() : "-");
   std::printf(
       "\nPairs evaluated (the rest pruned by the lower bound): CPU search %lld (%.3f%%), "
       "the GPU's passes %lld (%.3f%%) on the host, %s on the GPU.\n",
@@ -271,8 +293,9 @@ int main(int argc, char** argv) {
   const bool all_same = whole.same && per_sub_bank.same && reverse.same;
   std::printf(
       "\nCUDA answers equal the CPU's on every query of the three searches: %s. Bank "
-      "upload %.3f s. EGL: %s\n",
-      info.available ? (all_same ? "yes" : "NO") : "not run", upload_s, egl_note.c_str());
+      "upload %.3f s. EGL: %s. CUDA splatter: %s.\n",
+      info.available ? (all_same ? "yes" : "NO") : "not run", upload_s, egl_note.c_str(),
+      cuda_note.c_str());
 
   if (!json_path.empty()) {
     std::ofstream out(json_path);
@@ -289,7 +312,9 @@ int main(int argc, char** argv) {
         << ", \"projection\": {\"views\": " << views.size()
         << ", \"surfels\": 50000, \"cpu_ms\": " << 1e3 * splat_s << ", \"egl_ms\": " << 1e3 * egl_s
         << ", \"plane_mb\": " << plane_bytes / 1e6 << ", \"host_copy_ms\": " << 1e3 * copy_s
-        << ", \"egl\": " << json_string(egl_note) << "}}\n";
+        << ", \"egl\": " << json_string(egl_note) << ", \"cuda_ms\": " << 1e3 * cuda_s
+        << ", \"cuda\": " << json_string(cuda_note)
+        << ", \"cuda_same_as_host_passes\": " << (cuda_same ? "true" : "false") << "}}\n";
   }
-  return info.available && !all_same ? 1 : 0;
+  return (info.available && !all_same) || !cuda_same ? 1 : 0;
 }

@@ -1,8 +1,9 @@
 // Projection of a surfel cloud into a batch of views (architecture.md §4, spec §1.5).
 //
-// Three backends make the same images: "cpu" (tiled splatting, oneTBB), "embree" (one ray per
-// pixel against oriented discs) and "egl" (OpenGL core profile without a window). They agree
-// to mask IoU >= 0.97 and index agreement >= 95 % (tests/engine/projector_agreement_test.cpp).
+// Four backends make the same images: "cpu" (tiled splatting, oneTBB), "embree" (one ray per
+// pixel against oriented discs), "egl" (OpenGL core profile without a window) and "cuda" (the
+// CPU's splatting on an NVIDIA GPU, splat_passes.hpp). They agree to mask IoU >= 0.97 and index
+// agreement >= 95 % (tests/engine/projector_agreement_test.cpp).
 //
 // Thread contract: project() is const and may be called from several threads at once.
 #pragma once
@@ -47,7 +48,7 @@ class Projector {
   }
 };
 
-// "cpu", "embree" or "egl". Throws InvalidInput for an unknown name and Unavailable (with the
+// "cpu", "embree", "egl" or "cuda". Throws InvalidInput for an unknown name and Unavailable (with the
 // reason) when the backend cannot run on this machine.
 std::unique_ptr<Projector> make_projector(std::string_view name);
 
