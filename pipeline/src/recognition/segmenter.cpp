@@ -1,9 +1,11 @@
 #include "partgrasp/pipeline/recognition/segmenter.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <string>
 
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include "partgrasp/engine/error.hpp"
@@ -119,18 +121,31 @@ Segmentation segment(const PartDataset& ds, int category, const SurfelCloud& clo
   t0 = std::chrono::steady_clock::now();
   const int W = test.images.width, H = test.images.height;
   std::vector<std::vector<Vote>> view_votes(views);
+  // Per-thread planes, reused across views: fresh ones would cost a page fault per 4 kB, which
+  // was most of this stage's time. Both kernels write every pixel, so reuse changes nothing.
+  struct Planes {
+    std::vector<std::int16_t> transferred, scratch;
+    std::vector<float> weights;
+  };
+  tbb::enumerable_thread_specific<Planes> thread_planes;
   tbb::parallel_for(0, views, [&](int k) {
     const DatasetImage& data = ds.images[out.matched_images[k]];
     const BishMatch match = bish_match(test.slabs[k], data.slabs, search.bish);
-    std::vector<std::int16_t> transferred(std::size_t(W) * H);
-    std::vector<std::int16_t> scratch(std::size_t(W) + H);
-    std::vector<float> weights(std::size_t(W) * H);
+    Planes& planes = thread_planes.local();
+    std::vector<std::int16_t>& transferred = planes.transferred;
+    std::vector<std::int16_t>& scratch = planes.scratch;
+    std::vector<float>& weights = planes.weights;
+    transferred.resize(std::size_t(W) * H);
+    scratch.resize(std::size_t(W) + H);
+    weights.resize(std::size_t(W) * H);
     const MaskView mask = test.images.mask_view(k);
     transfer_labels(mask, test.slabs[k], data.slabs, match, data.labels, options.transfer, scratch,
                     transferred);
     vote_weights(mask, test.slabs[k], data.slabs, match, options.weights, options.sigma, weights);
     const std::span<const std::int32_t> index = test.images.index_view(k);
     std::vector<Vote>& votes = view_votes[k];
+    votes.reserve(std::size_t(std::count_if(index.begin(), index.end(),
+                                            [](std::int32_t j) { return j >= 0; })));
     for (std::size_t p = 0; p < index.size(); ++p)
       if (index[p] >= 0 && transferred[p] >= 0 && transferred[p] < labels)
         votes.push_back({index[p], transferred[p], weights[p]});
