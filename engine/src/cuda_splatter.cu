@@ -72,6 +72,7 @@ __global__ void splat_pass(CloudArgs cloud, const s::View* views, int first_view
   const s::View view = views[first_view + local_view];
   const s::Disc d = s::make_disc(view, cloud.positions + 3 * std::size_t(j),
                                  cloud.normals + 3 * std::size_t(j), cloud.radii[j]);
+  if (d.c_lo > d.c_hi) return;  // culled, or off the image
   const std::size_t base = std::size_t(local_view) * std::size_t(view.width) * view.height;
   for (int row = d.r_lo; row <= d.r_hi; ++row) {
     const float ly = s::ray_y(view, row);

@@ -62,6 +62,7 @@ template <class Hit>
 void for_each_hit(const detail::splat::View& v, const SurfelCloud& cloud, std::size_t j, Hit hit) {
   namespace s = detail::splat;
   const s::Disc d = s::make_disc(v, &cloud.positions[3 * j], &cloud.normals[3 * j], cloud.radii[j]);
+  if (d.c_lo > d.c_hi) return;  // culled, or off the image
   for (int row = d.r_lo; row <= d.r_hi; ++row) {
     const float ly = s::ray_y(v, row);
     for (int col = d.c_lo; col <= d.c_hi; ++col) {
