@@ -12,6 +12,7 @@
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/engine/image_io.hpp"
 #include "partgrasp/engine/load_input.hpp"
+#include "partgrasp/engine/projector.hpp"
 #include "partgrasp/engine/stopwatch.hpp"
 #include "partgrasp/engine/threads.hpp"
 #include "partgrasp/pipeline/eval/psb_eval.hpp"
@@ -71,7 +72,7 @@ struct RecognitionCommands::State {
   CLI::App* eval_synth = nullptr;
 
   ParamArgs build_params;
-  std::string from, out, categories, models;
+  std::string from, out, categories, models, build_backend = "cpu";
   bool colors_compat = false;
   std::string info_path;
   bool info_json = false;
@@ -93,6 +94,7 @@ using Commands = RecognitionCommands::State;
 
 int run_dataset_build(Commands& c) {
   const BishPaParams params = c.build_params.params();
+  make_projector(c.build_backend);  // a bad name or an unavailable backend fails before loading
   const auto t0 = std::chrono::steady_clock::now();
   std::string layout;
   std::vector<LabelledCloud> clouds =
@@ -100,7 +102,7 @@ int run_dataset_build(Commands& c) {
                            params, &layout, c.colors_compat);
   const double load_s = seconds_since(t0);
   DatasetBuildReport report;
-  const PartDataset ds = build_part_dataset(std::move(clouds), params, &report);
+  const PartDataset ds = build_part_dataset(std::move(clouds), params, &report, c.build_backend);
   save_part_dataset(ds, c.out);
   std::cout << "built " << c.out << " (" << layout << " layout): " << ds.categories.size()
             << " categories, " << ds.clouds.size() << " clouds, " << ds.images.size()
@@ -255,6 +257,10 @@ void RecognitionCommands::add_to(CLI::App& app) {
   c.dataset_build->add_option("--out", c.out, "The dataset file to write")->required();
   c.dataset_build->add_option("--categories", c.categories, "Only these categories (a,b,...)");
   c.dataset_build->add_option("--models", c.models, "PSB only: only these model ids (1,2,...)");
+  c.dataset_build
+      ->add_option("--backend", c.build_backend,
+                   "Projection backend for the clouds' views: cpu, embree, egl or cuda")
+      ->capture_default_str();
   c.dataset_build->add_flag(
       "--colors-compat", c.colors_compat,
       "Labelled folders: colours with all channels >= 250 are background (Q6)");

@@ -291,7 +291,8 @@ void bind_cloud(py::module_& m) {
         "+inf where empty), 'label' int16 (the visible surfel's label, NO_LABEL = -1; only for a "
         "labelled cloud), plus 'X_WC' (V, 4, 4) world-from-camera poses and 'K' (3, 3) "
         "intrinsics (OpenCV convention). views: 'grid' (40), 'grid:SY,SZ' or 'sphere:K'; "
-        "backend: 'cpu', 'embree', 'egl' or 'cuda'; centre: 'paper' (centroid) or 'ref' (box centre).");
+        "backend: 'cpu', 'embree', 'egl' or 'cuda'; centre: 'paper' (centroid) or 'ref' (box "
+        "centre).");
   m.def("projector_names", &projector_names,
         "The backends project() accepts, whether or not each can run here.");
 }

@@ -14,6 +14,7 @@
 
 #include "bindings.hpp"
 #include "partgrasp/engine/error.hpp"
+#include "partgrasp/engine/projector.hpp"
 #include "partgrasp/engine/surfel_cloud.hpp"
 #include "partgrasp/pipeline/recognition/bish_pa_params.hpp"
 #include "partgrasp/pipeline/recognition/builtin_dataset.hpp"
@@ -52,12 +53,13 @@ std::vector<std::string> category_names(const PartDataset& ds) {
 // so that builtin:NAME, close to variant 0, is unseen), a PSB copy, or a labelled-PCD folder.
 PartDataset build_dataset(const std::string& source, const std::optional<BishPaParams>& given,
                           const std::vector<std::string>& categories,
-                          const std::vector<int>& models) {
+                          const std::vector<int>& models, const std::string& backend) {
   const BishPaParams params = given ? *given : bish_pa_params("P1");
   py::gil_scoped_release release;
   validate(params);
+  make_projector(backend);  // a bad name or an unavailable backend fails before loading
   std::vector<LabelledCloud> clouds = load_training_clouds(source, categories, models, params);
-  return build_part_dataset(std::move(clouds), params);
+  return build_part_dataset(std::move(clouds), params, nullptr, backend);
 }
 
 CategorizeOptions categorize_options(bool symmetric, bool all_images, bool prune,
@@ -250,11 +252,13 @@ void bind_recognition(py::module_& m) {
 
   m.def("build_dataset", &build_dataset, "source"_a, "params"_a = py::none(),
         "categories"_a = std::vector<std::string>{}, "models"_a = std::vector<int>{},
+        "backend"_a = "cpu",
         "Renders, cuts and prototypes labelled clouds into a Dataset. source: 'builtin' "
         "(variants 1..4 of box, mug, sphere, torus), 'synth', 'synth:N' or 'synth:N:S' (N "
         "generated members of each family, seeds S..S+N-1), a PSB folder (has categories.tsv and "
         "folds.tsv; `models` picks model ids) or a folder DIR/<category>/<name>.pcd with RGB "
-        "part labels. params: a Params (default P1). categories: only these (default all).");
+        "part labels. params: a Params (default P1). categories: only these (default all). "
+        "backend: the projection backend ('cpu', 'embree', 'egl' or 'cuda').");
 
   m.def(
       "load_query",

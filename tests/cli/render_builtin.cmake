@@ -66,3 +66,40 @@ else()
     message(FATAL_ERROR "render --backend cuda: exit code ${rc}, ${n} PNGs (expected 0, 40): ${cuda_err}")
   endif()
 endif()
+
+# `dataset build --backend`: another backend renders the same dataset (the same categories,
+# clouds, image count and prototypes as the cpu backend's); cuda without a GPU exits with code 4
+# before loading, writing nothing; an unknown name is bad input (3).
+set(ds_dir ${WORK}/cli_dataset_backends)
+file(REMOVE_RECURSE ${ds_dir})
+file(MAKE_DIRECTORY ${ds_dir})
+foreach(backend cpu embree)
+  execute_process(COMMAND ${EXE} dataset build --from builtin --out ${ds_dir}/${backend}.pgds
+                          --backend ${backend}
+                  RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "dataset build --backend ${backend}: exit code ${rc}: ${err}")
+  endif()
+  execute_process(COMMAND ${EXE} dataset info ${ds_dir}/${backend}.pgds
+                  RESULT_VARIABLE rc OUTPUT_VARIABLE info_${backend} ERROR_QUIET)
+  string(FIND "${info_${backend}}" "\n" eol)  # drop the first line, which names the file
+  math(EXPR eol "${eol} + 1")
+  string(SUBSTRING "${info_${backend}}" ${eol} -1 info_${backend})
+endforeach()
+if(NOT info_cpu STREQUAL info_embree OR NOT info_cpu MATCHES "640 images")
+  message(FATAL_ERROR "dataset build: cpu and embree datasets differ:\n${info_cpu}\n---\n${info_embree}")
+endif()
+execute_process(COMMAND ${EXE} dataset build --from builtin --out ${ds_dir}/cuda.pgds --backend cuda
+                RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+if(stdout MATCHES "(^|\n)cuda: unavailable")
+  if(NOT rc EQUAL 4 OR EXISTS ${ds_dir}/cuda.pgds)
+    message(FATAL_ERROR "dataset build --backend cuda without a GPU: exit code ${rc} (expected 4), or a file written: ${err}")
+  endif()
+elseif(NOT rc EQUAL 0)
+  message(FATAL_ERROR "dataset build --backend cuda: exit code ${rc}: ${err}")
+endif()
+execute_process(COMMAND ${EXE} dataset build --from builtin --out ${ds_dir}/x.pgds --backend vulkan
+                RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+if(NOT rc EQUAL 3 OR NOT err MATCHES "vulkan")
+  message(FATAL_ERROR "dataset build --backend vulkan: exit code ${rc} (expected 3): ${err}")
+endif()

@@ -305,6 +305,23 @@ def test_cuda_device_gives_the_cpu_result_or_says_why_not(builtin_dataset, mug):
         partgrasp.categorize(builtin_dataset, mug, device="gpu")
 
 
+def test_the_cuda_projector_matches_the_cpu_or_says_why_not(mug):
+    info = partgrasp.cuda_device()
+    assert "cuda" in partgrasp.projector_names()
+    if info["available"]:
+        gpu = partgrasp.project(mug, backend="cuda", size=64)
+        cpu = partgrasp.project(mug, backend="cpu", size=64)
+        assert gpu["mask"].shape == cpu["mask"].shape
+        assert (gpu["mask"] == cpu["mask"]).all()
+    else:
+        with pytest.raises(partgrasp.Unavailable, match=re.escape(info["reason"])):
+            partgrasp.project(mug, backend="cuda", size=64)
+        with pytest.raises(partgrasp.Unavailable, match=re.escape(info["reason"])):
+            partgrasp.build_dataset("builtin", backend="cuda")
+    with pytest.raises(partgrasp.InvalidInput, match="expected cpu, embree, egl or cuda"):
+        partgrasp.build_dataset("builtin", backend="vulkan")
+
+
 def test_load_query_drops_labels(tmp_path, builtin_dataset, mug):
     path = tmp_path / "mug.ply"
     mug.save(str(path))

@@ -20,10 +20,9 @@ std::vector<Camera> make_param_views(const SurfelCloud& cloud, const BishPaParam
 namespace {
 
 // Projects into `out.cameras` with the parameters' rules and cuts every view.
-void project_and_cut(const SurfelCloud& cloud, const BishPaParams& params, std::string_view backend,
-                     int target_slabs, bool culling, TestViews& out) {
+void project_and_cut(const SurfelCloud& cloud, const BishPaParams& params,
+                     const Projector& projector, int target_slabs, bool culling, TestViews& out) {
   auto t0 = std::chrono::steady_clock::now();
-  const auto projector = make_projector(backend);
   ProjectOptions po;
   po.back_face_culling = culling;
   if (params.clip_compat) {  // Q4: the reference's vertex-shader clipping
@@ -35,9 +34,9 @@ void project_and_cut(const SurfelCloud& cloud, const BishPaParams& params, std::
     SurfelCloud surfels = cloud;
     estimate_normals(surfels, NormalEstimationOptions{});
     reference_radii(surfels, params.compat_base_radius);
-    projector->project_into(surfels, out.cameras, po, out.images);
+    projector.project_into(surfels, out.cameras, po, out.images);
   } else {
-    projector->project_into(cloud, out.cameras, po, out.images);
+    projector.project_into(cloud, out.cameras, po, out.images);
   }
   out.project_s = seconds_since(t0);
 
@@ -55,10 +54,15 @@ void project_and_cut(const SurfelCloud& cloud, const BishPaParams& params, std::
 
 TestViews make_test_views(const SurfelCloud& cloud, const BishPaParams& params,
                           std::string_view backend, bool dataset_slabs) {
+  return make_test_views(cloud, params, *make_projector(backend), dataset_slabs);
+}
+
+TestViews make_test_views(const SurfelCloud& cloud, const BishPaParams& params,
+                          const Projector& projector, bool dataset_slabs) {
   TestViews out;
   out.cameras = make_param_views(cloud, params);
-  project_and_cut(cloud, params, backend, dataset_slabs ? params.dataset_slabs : params.test_slabs,
-                  false, out);
+  project_and_cut(cloud, params, projector,
+                  dataset_slabs ? params.dataset_slabs : params.test_slabs, false, out);
   return out;
 }
 
@@ -73,7 +77,7 @@ TestViews make_partial_test_views(const SurfelCloud& cloud, const BishPaParams& 
     out.cameras.push_back(all[k]);
   }
   if (out.cameras.empty()) return out;
-  project_and_cut(cloud, params, backend, params.test_slabs, true, out);
+  project_and_cut(cloud, params, *make_projector(backend), params.test_slabs, true, out);
   return out;
 }
 

@@ -11,6 +11,7 @@
 #include <mutex>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "partgrasp/engine/surfel_cloud.hpp"
@@ -117,9 +118,11 @@ struct DatasetBuildReport {
 // Renders, cuts and prototypes. Categories are merged by name; a category's label list is the
 // union of its clouds' label names in order of first appearance (clouds sorted by name). Parallel
 // over clouds; the result does not depend on the thread count. Throws InvalidInput for an
-// unlabelled or invalid cloud (naming it) or an empty input.
+// unlabelled or invalid cloud (naming it) or an empty input. `backend` projects the clouds
+// (make_projector's names; Unavailable, with the reason, before any work when it cannot run).
 PartDataset build_part_dataset(std::vector<LabelledCloud> clouds, const BishPaParams& params,
-                               DatasetBuildReport* report = nullptr);
+                               DatasetBuildReport* report = nullptr,
+                               std::string_view backend = "cpu");
 
 // The clouds of a PSB copy (psb.hpp layout), as vertex surfels with the per-vertex labels.
 // `categories` empty = every category; `models` empty = every model.

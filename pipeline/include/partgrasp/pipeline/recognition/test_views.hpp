@@ -13,6 +13,10 @@
 #include "partgrasp/pipeline/recognition/bish_pa_params.hpp"
 
 namespace partgrasp {
+class Projector;
+}
+
+namespace partgrasp {
 
 struct TestViews {
   std::vector<Camera> cameras;
@@ -21,10 +25,14 @@ struct TestViews {
   double project_s = 0, slabs_s = 0;
 };
 
-// Projects `cloud` into the parameters' view set with `backend` ("cpu", "embree", "egl"), then
-// cuts every view. With `dataset_slabs` the views are cut with K_S instead (a dataset cloud).
+// Projects `cloud` into the parameters' view set with `backend` ("cpu", "embree", "egl", "cuda"),
+// then cuts every view. With `dataset_slabs` the views are cut with K_S instead (a dataset cloud).
 TestViews make_test_views(const SurfelCloud& cloud, const BishPaParams& params,
                           std::string_view backend = "cpu", bool dataset_slabs = false);
+// The same with a projector the caller keeps: a loop over many clouds then makes one (an EGL
+// context, a CUDA stream and its device buffers) instead of one per cloud.
+TestViews make_test_views(const SurfelCloud& cloud, const BishPaParams& params,
+                          const Projector& projector, bool dataset_slabs = false);
 
 // The views of a partial cloud (a scanned cluster): only the view set's cameras `keep` (indices
 // into make_param_views(), increasing; the viewpoint-aware filter's B ⊂ A), projected with
