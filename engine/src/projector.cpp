@@ -32,6 +32,27 @@ bool surfel_culled(const Eigen::Vector3f& p_C, const Eigen::Vector3f& n_C,
   return std::fabs(cos_view) <= 0.01f;
 }
 
+namespace detail {
+
+bool size_batch(const SurfelCloud& cloud, std::span<const Camera> cameras, std::string_view backend,
+                int max_side, ImageBatch& out) {
+  validate(cloud);
+  const auto [w, h] = common_image_size(cameras);
+  const int V = static_cast<int>(cameras.size());
+  if (V == 0 || cloud.empty()) {
+    out.reset(V, w, h, cloud.has_labels());
+    return false;
+  }
+  if (w > max_side || h > max_side)
+    throw InvalidInput("camera 0: image size " + std::to_string(w) + "x" + std::to_string(h) +
+                       ", the " + std::string(backend) + " backend takes at most " +
+                       std::to_string(max_side) + " pixels a side");
+  out.resize_uncleared(V, w, h, cloud.has_labels());
+  return true;
+}
+
+}  // namespace detail
+
 std::pair<int, int> common_image_size(std::span<const Camera> cameras) {
   if (cameras.empty()) return {0, 0};
   const int w = cameras[0].K.width, h = cameras[0].K.height;

@@ -530,19 +530,10 @@ class CpuProjector final : public Projector {
 
   void project_into(const SurfelCloud& cloud, std::span<const Camera> cameras,
                     const ProjectOptions& options, ImageBatch& out) const override {
-    validate(cloud);
-    const auto [w, h] = common_image_size(cameras);
-    const int V = static_cast<int>(cameras.size());
-    if (V == 0 || cloud.empty()) {
-      out.reset(V, w, h, cloud.has_labels());
-      return;
-    }
-    if (w > kMaxImageSide || h > kMaxImageSide)
-      throw InvalidInput("camera 0: image size " + std::to_string(w) + "x" + std::to_string(h) +
-                         ", the cpu backend takes at most " + std::to_string(kMaxImageSide) +
-                         " pixels a side");
+    // Each task below fills its own rows of the uncleared planes.
+    if (!size_batch(cloud, cameras, "cpu", kMaxImageSide, out)) return;
+    const int V = out.views, h = out.height;
     const SplatViewFn splat = choose_splat_view();
-    out.resize_uncleared(V, w, h, cloud.has_labels());  // each task fills its own rows
 
     const ClusteredCloud clustered(cloud, options.radius_scale);
     tbb::enumerable_thread_specific<ViewScratch> scratch;

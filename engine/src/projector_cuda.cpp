@@ -37,27 +37,17 @@ class CudaProjector final : public Projector {
 
   void project_into(const SurfelCloud& cloud, std::span<const Camera> cameras,
                     const ProjectOptions& options, ImageBatch& out) const override {
-    validate(cloud);
-    const auto [w, h] = common_image_size(cameras);
-    const int V = static_cast<int>(cameras.size());
-    if (V == 0 || cloud.empty()) {
-      out.reset(V, w, h, cloud.has_labels());
-      return;
-    }
-    if (w > kMaxImageSide || h > kMaxImageSide)
-      throw InvalidInput("camera 0: image size " + std::to_string(w) + "x" + std::to_string(h) +
-                         ", the cuda backend takes at most " + std::to_string(kMaxImageSide) +
-                         " pixels a side");
     if (cloud.size() > std::size_t(std::numeric_limits<std::int32_t>::max()))
       throw InvalidInput("cuda: the cloud has " + std::to_string(cloud.size()) +
                          " surfels, expected at most 2^31 - 1");
-    out.resize_uncleared(V, w, h, cloud.has_labels());  // the resolve writes every pixel
+    // The resolve writes every pixel of the uncleared planes.
+    if (!size_batch(cloud, cameras, "cuda", kMaxImageSide, out)) return;
     const std::vector<splat::View> views = splat::make_views(cameras, options);
     const SplatCloud in{cloud.size(), cloud.positions.data(), cloud.normals.data(),
                         cloud.radii.data(), cloud.has_labels() ? cloud.labels.data() : nullptr};
-    const SplatTarget target{V,
-                             w,
-                             h,
+    const SplatTarget target{out.views,
+                             out.width,
+                             out.height,
                              out.index.data(),
                              out.depth.data(),
                              out.mask.data(),

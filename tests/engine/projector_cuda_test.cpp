@@ -7,7 +7,6 @@
 #include <cstdint>
 #include <cstring>
 #include <iostream>
-#include <random>
 #include <string>
 #include <vector>
 
@@ -26,37 +25,6 @@ namespace partgrasp {
 namespace {
 
 using test::sphere_cloud;
-
-// Uniform in a box, random orientations and radii: many overlaps at random angles.
-SurfelCloud random_cloud(int n, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> pos(-0.1f, 0.1f), rad(0.004f, 0.012f);
-  std::normal_distribution<float> g(0.f, 1.f);
-  SurfelCloud c;
-  c.reserve(n);
-  for (int i = 0; i < n; ++i) {
-    Eigen::Vector3f normal;
-    do normal = Eigen::Vector3f(g(rng), g(rng), g(rng));
-    while (normal.norm() < 1e-3f);
-    c.push_back({pos(rng), pos(rng) * 0.6f, pos(rng) * 0.8f}, normal.normalized(), rad(rng));
-  }
-  return c;
-}
-
-// A sphere ("body", 0) and a small one ("knob", 1) touching it; every tenth surfel unlabelled.
-SurfelCloud labelled_cloud() {
-  SurfelCloud body = sphere_cloud(3000, 0.08f, 0.006f);
-  const SurfelCloud knob = sphere_cloud(800, 0.03f, 0.004f, {0.09f, 0.02f, 0.03f});
-  body.labels.assign(body.size(), 0);
-  for (std::size_t i = 0; i < knob.size(); ++i) {
-    body.push_back(knob.position(i), knob.normal(i), knob.radii[i]);
-    body.labels.back() = 1;
-  }
-  for (std::size_t i = 0; i < body.size(); i += 10) body.labels[i] = -1;
-  body.label_set.add("body");
-  body.label_set.add("knob");
-  return body;
-}
 
 // Focal lengths that are not powers of two, a principal point off the pixel grid and a
 // non-square image: 1 / f and its products then round, so a changed operation shows.
@@ -85,11 +53,13 @@ struct Scene {
 std::vector<Scene> scenes() {
   std::vector<Scene> out;
   out.push_back({"sphere 4000", sphere_cloud(4000, 0.1f, 0.007f), {}});
-  out.push_back({"random 5000", random_cloud(5000, 7), {}});
-  out.push_back({"labelled sphere + knob", labelled_cloud(), {}});
+  // Uniform in a cube with random orientations: many overlaps at random angles.
+  out.push_back({"random 5000", test::random_cloud(5000, 7, 0.04f, 0.12f), {}});
+  out.push_back({"random 4000, 3 labels", test::random_cloud(4000, 5, 0.04f, 0.12f, 3), {}});
   ProjectOptions culled;
   culled.back_face_culling = true;
-  out.push_back({"random 5000, back-face culling", random_cloud(5000, 11), culled});
+  out.push_back(
+      {"random 5000, back-face culling", test::random_cloud(5000, 11, 0.04f, 0.12f), culled});
   const SurfelCloud sphere = sphere_cloud(3000, 0.1f, 0.006f);
   const auto framing = frame_cloud(sphere, odd_intrinsics(), CentreMode::paper);
   ProjectOptions clipped;
