@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -78,6 +79,9 @@ ImageBatch project_by_passes(const SurfelCloud& cloud, std::span<const Camera> c
                              const ProjectOptions& options) {
   namespace s = detail::splat;
   validate(cloud);
+  if (cloud.size() > std::size_t(std::numeric_limits<std::int32_t>::max()))
+    throw InvalidInput("project_by_passes: the cloud has " + std::to_string(cloud.size()) +
+                       " surfels, expected at most 2^31 - 1");
   const auto [w, h] = common_image_size(cameras);
   const int V = static_cast<int>(cameras.size());
   ImageBatch out(V, w, h, cloud.has_labels());
