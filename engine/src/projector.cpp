@@ -1,6 +1,7 @@
 #include "partgrasp/engine/projector.hpp"
 
 #include <cmath>
+#include <iterator>
 #include <string>
 
 #include "partgrasp/engine/error.hpp"
@@ -8,17 +9,37 @@
 
 namespace partgrasp {
 
+namespace {
+
+// Every backend by name, in the order projector_names() lists them.
+struct Backend {
+  std::string_view name;
+  std::unique_ptr<Projector> (*make)();
+};
+constexpr Backend kBackends[] = {{"cpu", detail::make_cpu_projector},
+                                 {"embree", detail::make_embree_projector},
+                                 {"egl", detail::make_egl_projector},
+                                 {"cuda", detail::make_cuda_projector}};
+
+}  // namespace
+
 std::unique_ptr<Projector> make_projector(std::string_view name) {
-  if (name == "cpu") return detail::make_cpu_projector();
-  if (name == "embree") return detail::make_embree_projector();
-  if (name == "egl") return detail::make_egl_projector();
-  if (name == "cuda") return detail::make_cuda_projector();
-  throw InvalidInput("projector '" + std::string(name) +
-                     "': unknown, expected cpu, embree, egl or cuda");
+  for (const Backend& b : kBackends)
+    if (b.name == name) return b.make();
+  // "expected cpu, embree, egl or cuda"
+  std::string expected;
+  for (std::size_t i = 0; i < std::size(kBackends); ++i)
+    expected += std::string(i == 0                          ? ""
+                            : i + 1 == std::size(kBackends) ? " or "
+                                                            : ", ") +
+                std::string(kBackends[i].name);
+  throw InvalidInput("projector '" + std::string(name) + "': unknown, expected " + expected);
 }
 
 std::vector<std::string> projector_names() {
-  return {"cpu", "embree", "egl", "cuda"};
+  std::vector<std::string> names;
+  for (const Backend& b : kBackends) names.emplace_back(b.name);
+  return names;
 }
 
 bool surfel_culled(const Eigen::Vector3f& p_C, const Eigen::Vector3f& n_C,
