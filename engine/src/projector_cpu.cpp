@@ -36,17 +36,17 @@
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/engine/threads.hpp"
 #include "projector_backends.hpp"
+#include "splat_disc.hpp"
 #include "splat_lanes.hpp"
 
 namespace partgrasp::detail {
 namespace {
 
-// The footprint's clip to the disc's image keeps slack for float rounding: the bound is exact in
-// real arithmetic, and its rounding error is a few ulps of the pixel coordinate u (1e-4 px at
-// u = 256). 0.02 px plus 4e-6 |u| is ample and still trims a row or column off many footprints.
-inline float bound_slack(float u) {
-  return 0.02f + 4e-6f * std::fabs(u);
-}
+// Shared with the CUDA splatter, which restates this file's footprints (splat_disc.hpp).
+using splat::bound_slack;
+using splat::ceil_to_int;
+using splat::floor_to_int;
+using splat::kMaxImageSide;
 
 // Surfels are drawn in clusters of up to kClusterSize neighbours (consecutive in Morton order):
 // a cluster hidden behind what is drawn already is skipped whole, before its surfels are
@@ -173,19 +173,6 @@ PARTGRASP_PLANE_LOOP void rotate_planes(float r00, float r01, float r02, float r
   }
 }
 
-// ceil and floor to int for values clamped to +-1e6 (images are far smaller; beyond is
-// off-screen), written without floor/ceil calls so the footprint loop vectorises on SSE2.
-inline int ceil_to_int(float x) {
-  x = std::clamp(x, -1e6f, 1e6f);
-  const int i = int(x);
-  return i + (float(i) < x);
-}
-inline int floor_to_int(float x) {
-  x = std::clamp(x, -1e6f, 1e6f);
-  const int i = int(x);
-  return i - (float(i) > x);
-}
-
 // The pixel range [u0, u1] x [v0, v1] that x/z and y/z span over the camera-frame box
 // [px - ex, px + ex] x [py - ey, py + ey] x [z0, z1] with z0 > 0 (each extreme is at a corner;
 // meaningless for z0 <= 0, which the callers select away).
@@ -292,10 +279,6 @@ PARTGRASP_PLANE_LOOP void compute_cluster_bounds(
     o_znear[k] = z0;
   }
 }
-
-// Footprint bounds pass through floats clamped to +-1e6 px (ceil_to_int): a side up to this
-// keeps them exact and far inside the clamp.
-constexpr int kMaxImageSide = 65536;
 
 // Per-thread scratch for one view: each cluster's bounds, the clusters to draw nearest first,
 // and the surfels of the cluster being drawn, in the camera frame with their footprints.

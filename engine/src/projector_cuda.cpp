@@ -21,9 +21,6 @@ namespace {
 
 #if defined(PARTGRASP_HAVE_CUDA)
 
-// Image sides up to this keep every footprint bound exact (as the cpu backend's kMaxImageSide).
-constexpr int kMaxImageSide = 65536;
-
 class CudaProjector final : public Projector {
  public:
   std::string_view name() const override { return "cuda"; }
@@ -41,7 +38,7 @@ class CudaProjector final : public Projector {
       throw InvalidInput("cuda: the cloud has " + std::to_string(cloud.size()) +
                          " surfels, expected at most 2^31 - 1");
     // The resolve writes every pixel of the uncleared planes.
-    if (!size_batch(cloud, cameras, "cuda", kMaxImageSide, out)) return;
+    if (!size_batch(cloud, cameras, "cuda", splat::kMaxImageSide, out)) return;
     const std::vector<splat::View> views = splat::make_views(cameras, options);
     const SplatCloud in{cloud.size(), cloud.positions.data(), cloud.normals.data(),
                         cloud.radii.data(), cloud.has_labels() ? cloud.labels.data() : nullptr};

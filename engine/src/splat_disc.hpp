@@ -1,8 +1,9 @@
 // Internal: one surfel in one view, spec §1.5 steps 1-3, as the CUDA splatter's threads run it
-// (projector_cuda.cu) and as the host runs the same passes (splat_passes.cpp) where there is no
-// GPU. It restates the CPU splatter (projector_cpu.cpp, splat_lanes.hpp) for one surfel and one
-// pixel at a time, with its float operations in its order and no FMA (the .cu file is built with
-// -fmad=false), so a pixel's q_z is the CPU's to the bit:
+// (cuda_splatter.cu) and as the host runs the same passes (splat_passes.cpp) where there is no
+// GPU; its rounding helpers (ceil_to_int, floor_to_int, bound_slack) are the CPU splatter's too. It
+// restates the CPU splatter (projector_cpu.cpp, splat_lanes.hpp) for one surfel and one pixel at a
+// time, with its float operations in its order and no FMA (the .cu file is built with -fmad=false),
+// so a pixel's q_z is the CPU's to the bit:
 //
 // - step 1: the surfel in the camera frame (rotate_planes), culled as compute_footprints does;
 // - step 2: the spec's square of side 2 r f / z, clipped to the same conservative bound of the
@@ -73,7 +74,9 @@ PARTGRASP_SPLAT_HD int max_i(int a, int b) {
   return a < b ? b : a;
 }
 
-// projector_cpu.cpp's ceil_to_int and floor_to_int (values clamped to +-1e6 first).
+// ceil and floor to int for values clamped to +-1e6 (images are far smaller; beyond is
+// off-screen), written without floor/ceil calls so that the CPU splatter's footprint loop
+// vectorises on SSE2. The clamp is std::clamp's.
 PARTGRASP_SPLAT_HD int ceil_to_int(float x) {
   x = x < -1e6f ? -1e6f : (1e6f < x ? 1e6f : x);
   const int i = int(x);
@@ -85,7 +88,13 @@ PARTGRASP_SPLAT_HD int floor_to_int(float x) {
   return i - (float(i) > x);
 }
 
-// projector_cpu.cpp's bound_slack.
+// Footprint bounds pass through floats clamped to +-1e6 px (ceil_to_int): a side up to this
+// keeps them exact and far inside the clamp.
+inline constexpr int kMaxImageSide = 65536;
+
+// The footprint's clip to the disc's image keeps slack for float rounding: the bound is exact in
+// real arithmetic, and its rounding error is a few ulps of the pixel coordinate u (1e-4 px at
+// u = 256). 0.02 px plus 4e-6 |u| is ample and still trims a row or column off many footprints.
 PARTGRASP_SPLAT_HD float bound_slack(float u) {
   return 0.02f + 4e-6f * fabsf(u);
 }
