@@ -94,7 +94,8 @@ using Commands = RecognitionCommands::State;
 
 int run_dataset_build(Commands& c) {
   const BishPaParams params = c.build_params.params();
-  make_projector(c.build_backend);  // a bad name or an unavailable backend fails before loading
+  // One projector for every cloud; a bad name or an unavailable backend fails before loading.
+  const auto projector = make_projector(c.build_backend);
   const auto t0 = std::chrono::steady_clock::now();
   std::string layout;
   std::vector<LabelledCloud> clouds =
@@ -102,7 +103,7 @@ int run_dataset_build(Commands& c) {
                            params, &layout, c.colors_compat);
   const double load_s = seconds_since(t0);
   DatasetBuildReport report;
-  const PartDataset ds = build_part_dataset(std::move(clouds), params, &report, c.build_backend);
+  const PartDataset ds = build_part_dataset(std::move(clouds), params, *projector, &report);
   save_part_dataset(ds, c.out);
   std::cout << "built " << c.out << " (" << layout << " layout): " << ds.categories.size()
             << " categories, " << ds.clouds.size() << " clouds, " << ds.images.size()

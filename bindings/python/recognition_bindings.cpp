@@ -57,9 +57,10 @@ PartDataset build_dataset(const std::string& source, const std::optional<BishPaP
   const BishPaParams params = given ? *given : bish_pa_params("P1");
   py::gil_scoped_release release;
   validate(params);
-  make_projector(backend);  // a bad name or an unavailable backend fails before loading
+  // One projector for every cloud; a bad name or an unavailable backend fails before loading.
+  const auto projector = make_projector(backend);
   std::vector<LabelledCloud> clouds = load_training_clouds(source, categories, models, params);
-  return build_part_dataset(std::move(clouds), params, nullptr, backend);
+  return build_part_dataset(std::move(clouds), params, *projector);
 }
 
 CategorizeOptions categorize_options(bool symmetric, bool all_images, bool prune,

@@ -81,9 +81,13 @@ std::vector<const SlabImage*> PartDataset::prototype_bank(int category) const {
 }
 
 PartDataset build_part_dataset(std::vector<LabelledCloud> clouds, const BishPaParams& params,
-                               DatasetBuildReport* report, std::string_view backend) {
+                               DatasetBuildReport* report) {
+  return build_part_dataset(std::move(clouds), params, *make_projector("cpu"), report);
+}
+
+PartDataset build_part_dataset(std::vector<LabelledCloud> clouds, const BishPaParams& params,
+                               const Projector& projector, DatasetBuildReport* report) {
   validate(params);
-  const auto projector = make_projector(backend);  // one for every cloud
   if (clouds.empty()) throw InvalidInput("part dataset: no labelled clouds to build from");
   for (const LabelledCloud& c : clouds) {
     const std::string what = "dataset cloud " + c.category + "/" + c.name;
@@ -137,7 +141,7 @@ PartDataset build_part_dataset(std::vector<LabelledCloud> clouds, const BishPaPa
   std::vector<std::vector<DatasetImage>> per_cloud(clouds.size());
   auto t0 = std::chrono::steady_clock::now();
   tbb::parallel_for(0, int(clouds.size()), [&](int i) {
-    TestViews views = make_test_views(clouds[i].cloud, params, *projector, /*dataset_slabs=*/true);
+    TestViews views = make_test_views(clouds[i].cloud, params, projector, /*dataset_slabs=*/true);
     const int W = views.images.width, H = views.images.height;
     std::vector<DatasetImage>& images = per_cloud[i];
     images.resize(views.cameras.size());

@@ -11,7 +11,6 @@
 #include <mutex>
 #include <span>
 #include <string>
-#include <string_view>
 #include <vector>
 
 #include "partgrasp/engine/surfel_cloud.hpp"
@@ -22,6 +21,7 @@
 namespace partgrasp {
 
 class CudaImageBank;  // kernels/cuda_search.hpp
+class Projector;      // engine/projector.hpp
 
 // The dataset's images on the GPU, uploaded by the first search with SearchDevice::cuda
 // (search_device.hpp) and kept for the next. A copied or moved-to dataset starts without one, so
@@ -118,11 +118,13 @@ struct DatasetBuildReport {
 // Renders, cuts and prototypes. Categories are merged by name; a category's label list is the
 // union of its clouds' label names in order of first appearance (clouds sorted by name). Parallel
 // over clouds; the result does not depend on the thread count. Throws InvalidInput for an
-// unlabelled or invalid cloud (naming it) or an empty input. `backend` projects the clouds
-// (make_projector's names; Unavailable, with the reason, before any work when it cannot run).
+// unlabelled or invalid cloud (naming it) or an empty input. Projects with the cpu backend.
 PartDataset build_part_dataset(std::vector<LabelledCloud> clouds, const BishPaParams& params,
-                               DatasetBuildReport* report = nullptr,
-                               std::string_view backend = "cpu");
+                               DatasetBuildReport* report = nullptr);
+// The same projecting every cloud with `projector` (make_projector(), which a caller calls
+// before loading the clouds, so that an unknown or unavailable backend fails first).
+PartDataset build_part_dataset(std::vector<LabelledCloud> clouds, const BishPaParams& params,
+                               const Projector& projector, DatasetBuildReport* report = nullptr);
 
 // The clouds of a PSB copy (psb.hpp layout), as vertex surfels with the per-vertex labels.
 // `categories` empty = every category; `models` empty = every model.

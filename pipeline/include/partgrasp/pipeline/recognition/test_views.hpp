@@ -13,10 +13,8 @@
 #include "partgrasp/pipeline/recognition/bish_pa_params.hpp"
 
 namespace partgrasp {
-class Projector;
-}
 
-namespace partgrasp {
+class Projector;
 
 struct TestViews {
   std::vector<Camera> cameras;
