@@ -15,6 +15,15 @@
 namespace partgrasp {
 namespace {
 
+// `n` images for the search tests, random slab sets and cut masks by turns.
+std::vector<SlabImage> mixed_pool(std::mt19937_64& rng, int n) {
+  std::vector<SlabImage> pool;
+  for (int k = 0; k < n; ++k)
+    pool.push_back(k % 2 ? test::random_slab_image(rng, 32, 12, 12, 20)
+                         : test::random_mask_slab_image(rng, 32, 10));
+  return pool;
+}
+
 std::vector<const SlabImage*> pointers(const std::vector<SlabImage>& images) {
   std::vector<const SlabImage*> out;
   for (const SlabImage& image : images) out.push_back(&image);
@@ -111,10 +120,7 @@ TEST(FlatBank, LayoutIndexesEveryImageAndSlab) {
 // nearest_image()'s index and value, ties to the lowest position included.
 TEST(FlatBank, ThePassesOfTheCudaSearchGiveNearestImage) {
   std::mt19937_64 rng(31);
-  std::vector<SlabImage> pool;
-  for (int k = 0; k < 60; ++k)
-    pool.push_back(k % 2 ? test::random_slab_image(rng, 32, 12, 12, 20)
-                         : test::random_mask_slab_image(rng, 32, 10));
+  const std::vector<SlabImage> pool = mixed_pool(rng, 60);
   std::vector<const SlabImage*> bank;
   for (int k = 0; k < 400; ++k) bank.push_back(&pool[rng() % pool.size()]);  // many copies: ties
   std::vector<SlabImage> own;
@@ -161,10 +167,7 @@ TEST(FlatBank, ThePassesOfTheCudaSearchGiveNearestImage) {
 // unequal sizes, one longer than a seed group (128), one empty, with repeats across them.
 TEST(FlatBank, ThePassesOverSubBanksGiveNearestImageInEach) {
   std::mt19937_64 rng(53);
-  std::vector<SlabImage> pool;
-  for (int k = 0; k < 80; ++k)
-    pool.push_back(k % 2 ? test::random_slab_image(rng, 32, 12, 12, 20)
-                         : test::random_mask_slab_image(rng, 32, 10));
+  const std::vector<SlabImage> pool = mixed_pool(rng, 80);
   std::vector<const SlabImage*> bank, queries;
   for (const SlabImage& image : pool) bank.push_back(&image);
   for (int k = 0; k < 7; ++k) queries.push_back(&pool[rng() % pool.size()]);
@@ -203,10 +206,7 @@ TEST(FlatBank, ThePassesOverSubBanksGiveNearestImageInEach) {
 // definition, over more queries than one seed group holds and with repeated queries (ties).
 TEST(FlatBank, TheReversePassesGiveEachCandidateItsNearestQuery) {
   std::mt19937_64 rng(41);
-  std::vector<SlabImage> pool;
-  for (int k = 0; k < 50; ++k)
-    pool.push_back(k % 2 ? test::random_slab_image(rng, 32, 12, 12, 20)
-                         : test::random_mask_slab_image(rng, 32, 10));
+  const std::vector<SlabImage> pool = mixed_pool(rng, 50);
   std::vector<const SlabImage*> queries, bank;
   for (int k = 0; k < 200; ++k) queries.push_back(&pool[rng() % pool.size()]);
   for (const SlabImage& image : pool) bank.push_back(&image);

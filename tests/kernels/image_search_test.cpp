@@ -147,25 +147,22 @@ TEST(NearestQuery, PrunedAndExhaustiveGiveTheDefinition) {
   std::mt19937_64 rng(17);
   const Bank queries = make_bank(rng, 60, 25, 20);
   const Bank images = make_bank(rng, 40, 40, 20);
-  for (const bool compat : {true, false})
-    for (const bool prune : {true, false}) {
-      SearchOptions options;
-      options.bish = {compat, true};
-      options.prune = prune;
-      SearchStats stats;
-      for (const SlabImage* image : images.entries) {
-        const NearestImage got = nearest_query(queries.entries, *image, options, &stats);
-        const NearestImage want =
-            test::nearest_query_by_definition(queries.entries, *image, options.bish);
-        ASSERT_EQ(got.index, want.index) << "compat " << compat << " prune " << prune;
-        ASSERT_EQ(got.value, want.value);
-      }
-      EXPECT_EQ(stats.candidates, 60 * 40);
-      if (prune)
-        EXPECT_LT(stats.evaluated, stats.candidates);
-      else
-        EXPECT_EQ(stats.evaluated, stats.candidates);
+  for (const SearchOptions& options : test::search_option_sets()) {
+    SearchStats stats;
+    for (const SlabImage* image : images.entries) {
+      const NearestImage got = nearest_query(queries.entries, *image, options, &stats);
+      const NearestImage want =
+          test::nearest_query_by_definition(queries.entries, *image, options.bish);
+      ASSERT_EQ(got.index, want.index)
+          << "compat " << options.bish.dp_compat << " prune " << options.prune;
+      ASSERT_EQ(got.value, want.value);
     }
+    EXPECT_EQ(stats.candidates, 60 * 40);
+    if (options.prune)
+      EXPECT_LT(stats.evaluated, stats.candidates);
+    else
+      EXPECT_EQ(stats.evaluated, stats.candidates);
+  }
   const NearestImage none = nearest_query({}, *images.entries[0]);
   EXPECT_EQ(none.index, -1);
   EXPECT_EQ(none.value, INT_MAX);
