@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "label_fill.hpp"
 #include "partgrasp/kernels/row_distance.hpp"
 
 namespace partgrasp {
@@ -25,18 +26,10 @@ namespace {
 // ---------------------------------------------------------------------------------------------
 // Label runs
 
-// The label at column `c` of one row's runs, -1 between runs. Binary search: the first run whose
-// last column is >= c.
-int label_in_row(std::span<const LabelRun> row, int c) {
-  std::size_t lo = 0, hi = row.size();
-  while (lo < hi) {
-    const std::size_t mid = (lo + hi) / 2;
-    if (row[mid].last < c)
-      lo = mid + 1;
-    else
-      hi = mid;
-  }
-  return lo < row.size() && row[lo].first <= c ? row[lo].label : -1;
+// A LabelRunImage as the per-pixel code (label_fill.hpp) reads it.
+label_fill::LabelRows rows_of(const LabelRunImage& image) {
+  return {image.runs.data(), image.offsets.data(), image.width, image.height,
+          label_fill::spiral_last_ring(image.width, image.height)};
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -113,164 +106,6 @@ void direction_map(const SlabSet& test, const SlabSet& data, const SlabPairing& 
     if (out[t] >= data_lines)
       fail("transfer_labels: the pixel map reaches dataset line " + std::to_string(out[t]) +
            " of a label image with " + std::to_string(data_lines));
-}
-
-// ---------------------------------------------------------------------------------------------
-// Fills for pixels whose M(r, c) lands on background (spec §3).
-
-// The reference's spiral (Q13): rings ρ = 1, 2, ... and at each ring the angles θ = 0°, ..., 359°,
-// sample (row + floor(ρ cos θ), col + floor(ρ sin θ)); the first labelled sample wins. An offset
-// that was already sampled gives the same answer again (unlabelled, or skipped), so the offsets
-// are kept once each, in the order they first occur: the result is the same as the reference's
-// full sampling, at a fraction of the cost.
-struct SpiralOffsets {
-  static constexpr int tabulated_rings = 64;
-  std::vector<std::int16_t> d_row, d_col;  // distinct offsets of rings 1..tabulated_rings
-  std::vector<std::int32_t> norm2;         // d_row² + d_col²
-  std::vector<std::uint32_t> ring_end;     // offsets of rings <= ρ end at ring_end[ρ]
-  double cos_theta[360], sin_theta[360];   // for the rings past the table
-};
-
-SpiralOffsets make_spiral_offsets() {
-  SpiralOffsets s;
-  for (int a = 0; a < 360; ++a) {
-    // The reference's precision: θ is a float, θ/180 a float division, × M_PI in double.
-    const double angle = double(float(a) / 180.0f) * std::numbers::pi;
-    s.cos_theta[a] = std::cos(angle);
-    s.sin_theta[a] = std::sin(angle);
-  }
-  const int reach = SpiralOffsets::tabulated_rings + 2;  // |floor(ρ cos θ)| <= ρ + 1
-  const int side = 2 * reach + 1;
-  std::vector<char> seen(std::size_t(side) * side, 0);
-  seen[std::size_t(reach) * side + reach] = 1;  // (0, 0) is the unlabelled pixel itself
-  s.ring_end.assign(SpiralOffsets::tabulated_rings + 1, 0);
-  for (int ring = 1; ring <= SpiralOffsets::tabulated_rings; ++ring) {
-    for (int a = 0; a < 360; ++a) {
-      const int dr = int(std::floor(double(ring) * s.cos_theta[a]));
-      const int dc = int(std::floor(double(ring) * s.sin_theta[a]));
-      char& mark = seen[std::size_t(dr + reach) * side + (dc + reach)];
-      if (mark) continue;
-      mark = 1;
-      s.d_row.push_back(std::int16_t(dr));
-      s.d_col.push_back(std::int16_t(dc));
-      s.norm2.push_back(dr * dr + dc * dc);
-    }
-    s.ring_end[ring] = std::uint32_t(s.d_row.size());
-  }
-  return s;
-}
-
-// Immutable after its first (thread-safe) construction.
-const SpiralOffsets& spiral_offsets() {
-  static const SpiralOffsets table = make_spiral_offsets();
-  return table;
-}
-
-// Past this ring every spiral sample lies more than the image diagonal away: |floor(ρ cos θ),
-// floor(ρ sin θ)| > ρ − √2.
-int spiral_last_ring(const LabelRunImage& labels) {
-  return int(std::ceil(std::hypot(double(labels.height), double(labels.width)))) + 2;
-}
-
-// The exactly nearest labelled pixel in Euclidean distance, ties to the smallest (row, col): the
-// clean fill, and the compat fill's lower bound. Rows are visited outward from `row`; in each row a
-// binary search over the label runs gives the nearest labelled column; the search stops once the
-// row offset alone exceeds the best distance. Cost O(d · log runs) for a label d rows away.
-struct NearestLabel {
-  int label = -1;  // -1: the image has no label
-  std::int64_t d2 = 0;
-};
-
-NearestLabel nearest_label(const LabelRunImage& labels, int row, int col) {
-  std::int64_t best_d2 = std::numeric_limits<std::int64_t>::max();
-  int best_row = 0, best_col = 0, best_label = -1;
-  for (int dr = 0;; ++dr) {
-    const std::int64_t dr2 = std::int64_t(dr) * dr;
-    if (dr2 > best_d2) break;
-    bool inside = false;
-    for (int side = 0; side < (dr == 0 ? 1 : 2); ++side) {
-      const int r = side == 0 ? row - dr : row + dr;
-      if (r < 0 || r >= labels.height) continue;
-      inside = true;
-      const std::span<const LabelRun> runs = labels.row(r);
-      if (runs.empty()) continue;
-      std::size_t lo = 0, hi = runs.size();  // first run with last >= col
-      while (lo < hi) {
-        const std::size_t mid = (lo + hi) / 2;
-        if (runs[mid].last < col)
-          lo = mid + 1;
-        else
-          hi = mid;
-      }
-      // The left candidate (the previous run's last column) has the smaller column, so it wins a
-      // tie in distance.
-      int c = -1, label = -1, dc = std::numeric_limits<int>::max();
-      if (lo > 0) {
-        c = runs[lo - 1].last;
-        dc = col - c;
-        label = runs[lo - 1].label;
-      }
-      if (lo < runs.size()) {
-        const int right = std::max<int>(runs[lo].first, col);
-        if (right - col < dc) {
-          c = right;
-          dc = right - col;
-          label = runs[lo].label;
-        }
-      }
-      const std::int64_t d2 = dr2 + std::int64_t(dc) * dc;
-      if (d2 < best_d2 || (d2 == best_d2 && (r < best_row || (r == best_row && c < best_col)))) {
-        best_d2 = d2;
-        best_row = r;
-        best_col = c;
-        best_label = label;
-      }
-    }
-    if (!inside) break;
-  }
-  return {best_label, best_d2};
-}
-
-// compat fill. Samples outside the actual image are skipped; so are those past the reference's
-// hard-coded bound 512 (x > 512 or y > 512), which only matters for images over 513 pixels.
-// Decision: the reference reads out of range instead (on a 256-pixel image a column in
-// [256, 512] wraps into a later row, a row in [256, 512] reads past the buffer), and loops
-// forever when no sample is labelled; here the search stops at the ring beyond which no sample
-// can lie in the image (`last_ring`, from spiral_last_ring), and returns -1.
-//
-// Speed-up, exact: with D the distance of the nearest labelled pixel, every sample closer than D
-// is unlabelled, so it is passed over without a look-up; whole rings ρ with ρ + 1.5 <= D are
-// skipped, since a ring's offsets lie within √2 < 1.5 of ρ (cos θ, sin θ).
-int spiral_fill(const LabelRunImage& labels, const SpiralOffsets& s, int last_ring, int row,
-                int col) {
-  const NearestLabel nearest = nearest_label(labels, row, col);
-  if (nearest.label < 0) return -1;
-  const std::int64_t bound2 = nearest.d2;
-  const int skipped_rings = std::max(0, int(std::floor(std::sqrt(double(bound2)) - 1.5)));
-  const int max_row = std::min(labels.height - 1, 512);
-  const int max_col = std::min(labels.width - 1, 512);
-  auto sample = [&](int r, int c) {
-    if (r < 0 || c < 0 || r > max_row || c > max_col) return -1;
-    return label_in_row(labels.row(r), c);
-  };
-  const int table_rings = std::min(last_ring, SpiralOffsets::tabulated_rings);
-  const std::uint32_t end = s.ring_end[table_rings];
-  for (std::uint32_t k = s.ring_end[std::min(skipped_rings, table_rings)]; k < end; ++k) {
-    if (s.norm2[k] < bound2) continue;
-    const int label = sample(row + s.d_row[k], col + s.d_col[k]);
-    if (label >= 0) return label;
-  }
-  for (int ring = std::max(SpiralOffsets::tabulated_rings, skipped_rings) + 1; ring <= last_ring;
-       ++ring) {
-    for (int a = 0; a < 360; ++a) {
-      const int dr = int(std::floor(double(ring) * s.cos_theta[a]));
-      const int dc = int(std::floor(double(ring) * s.sin_theta[a]));
-      if (std::int64_t(dr) * dr + std::int64_t(dc) * dc < bound2) continue;
-      const int label = sample(row + dr, col + dc);
-      if (label >= 0) return label;
-    }
-  }
-  return -1;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -458,10 +293,62 @@ int make_segments(const SlabSet& test, const SlabSet& data, const SlabPairing& p
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
+// The compat spiral's table (label_fill.hpp). An offset that was already sampled gives the same
+// answer again (unlabelled, or skipped), so the offsets are kept once each, in the order they
+// first occur: the result is the same as the reference's full sampling, at a fraction of the
+// cost.
+
+namespace label_fill {
+
+namespace {
+
+SpiralOffsets make_spiral_offsets() {
+  SpiralOffsets s;
+  for (int a = 0; a < 360; ++a) {
+    // The reference's precision: θ is a float, θ/180 a float division, × M_PI in double.
+    const double angle = double(float(a) / 180.0f) * std::numbers::pi;
+    s.cos_theta[a] = std::cos(angle);
+    s.sin_theta[a] = std::sin(angle);
+  }
+  const int reach = kSpiralRings + 2;  // |floor(ρ cos θ)| <= ρ + 1
+  const int side = 2 * reach + 1;
+  std::vector<char> seen(std::size_t(side) * side, 0);
+  seen[std::size_t(reach) * side + reach] = 1;  // (0, 0) is the unlabelled pixel itself
+  s.ring_end.assign(kSpiralRings + 1, 0);
+  for (int ring = 1; ring <= kSpiralRings; ++ring) {
+    for (int a = 0; a < 360; ++a) {
+      const int dr = int(std::floor(double(ring) * s.cos_theta[a]));
+      const int dc = int(std::floor(double(ring) * s.sin_theta[a]));
+      char& mark = seen[std::size_t(dr + reach) * side + (dc + reach)];
+      if (mark) continue;
+      mark = 1;
+      s.d_row.push_back(std::int16_t(dr));
+      s.d_col.push_back(std::int16_t(dc));
+      s.norm2.push_back(dr * dr + dc * dc);
+    }
+    s.ring_end[ring] = std::uint32_t(s.d_row.size());
+  }
+  return s;
+}
+
+}  // namespace
+
+const SpiralOffsets& spiral_offsets() {
+  static const SpiralOffsets table = make_spiral_offsets();
+  return table;
+}
+
+int spiral_last_ring(int width, int height) {
+  return int(std::ceil(std::hypot(double(height), double(width)))) + 2;
+}
+
+}  // namespace label_fill
+
+// ---------------------------------------------------------------------------------------------
 
 int LabelRunImage::at(int r, int c) const {
   if (r < 0 || r >= height || c < 0 || c >= width) return -1;
-  return label_in_row(row(r), c);
+  return label_fill::label_at({runs.data(), offsets.data(), width, height}, r, c);
 }
 
 LabelRunImage make_label_run_image(std::span<const std::int16_t> labels, int width, int height) {
@@ -545,6 +432,19 @@ void slab_line_map(const SlabSet& test, const SlabSet& data, const SlabPairing& 
               options.compat, out);
 }
 
+void pixel_map(const SlabImage& test, const SlabImage& data, const BishMatch& match, int data_width,
+               int data_height, const TransferOptions& options, std::span<std::int16_t> out) {
+  const int height = test.rows.lines, width = test.cols.lines;
+  if (height < 0 || width < 0) fail("pixel_map: negative test image size");
+  if (out.size() < std::size_t(height) + std::size_t(width))
+    fail("pixel_map: out has " + std::to_string(out.size()) +
+         " entries, expected H + W = " + std::to_string(std::size_t(height) + std::size_t(width)));
+  direction_map(test.rows, data.rows, match.rows, options, data_height,
+                out.subspan(0, std::size_t(height)));
+  direction_map(test.cols, data.cols, match.cols, options, data_width,
+                out.subspan(std::size_t(height), std::size_t(width)));
+}
+
 void transfer_labels(MaskView test_mask, const SlabImage& test, const SlabImage& data,
                      const BishMatch& match, const LabelRunImage& data_labels,
                      const TransferOptions& options, std::span<std::int16_t> scratch,
@@ -565,18 +465,19 @@ void transfer_labels(MaskView test_mask, const SlabImage& test, const SlabImage&
   if (pixels > 0 && (test_mask.data == nullptr || test_mask.stride < width))
     fail("transfer_labels: mask has no data or a stride below its width");
 
-  const std::span<std::int16_t> rho = scratch.subspan(0, std::size_t(height));
-  const std::span<std::int16_t> gamma = scratch.subspan(std::size_t(height), std::size_t(width));
-  direction_map(test.rows, data.rows, match.rows, options, data_labels.height, rho);
-  direction_map(test.cols, data.cols, match.cols, options, data_labels.width, gamma);
+  pixel_map(test, data, match, data_labels.width, data_labels.height, options, scratch);
+  const std::span<const std::int16_t> rho = scratch.subspan(0, std::size_t(height));
+  const std::span<const std::int16_t> gamma =
+      scratch.subspan(std::size_t(height), std::size_t(width));
 
   std::fill(out.begin(), out.begin() + std::ptrdiff_t(pixels), std::int16_t(-1));
-  const bool any_label = !data_labels.runs.empty();
+  const label_fill::LabelRows rows = rows_of(data_labels);
+  const bool any_label = !rows.empty();
   // Neighbouring test pixels often map to one dataset pixel (h^S < h^T); the fill is then the
   // same.
   int cached_row = -1, cached_col = -1, cached_label = -1;
-  const SpiralOffsets* spiral = options.compat && any_label ? &spiral_offsets() : nullptr;
-  const int last_ring = spiral_last_ring(data_labels);
+  const label_fill::SpiralTable spiral = label_fill::spiral_offsets().table();
+  const label_fill::SpiralTable* fill_spiral = options.compat ? &spiral : nullptr;
   for (int r = 0; r < height; ++r) {
     const int ii = rho[r];
     if (ii < 0) continue;
@@ -596,8 +497,7 @@ void transfer_labels(MaskView test_mask, const SlabImage& test, const SlabImage&
         if (ii != cached_row || jj != cached_col) {
           cached_row = ii;
           cached_col = jj;
-          cached_label = spiral ? spiral_fill(data_labels, *spiral, last_ring, ii, jj)
-                                : nearest_label(data_labels, ii, jj).label;
+          cached_label = label_fill::fill_label(rows, fill_spiral, ii, jj);
         }
         label = cached_label;
       }

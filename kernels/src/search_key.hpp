@@ -4,11 +4,7 @@
 // cuda_search.cu) share it, so their tie rule is one rule. Values are >= 0.
 #pragma once
 
-#if defined(__CUDACC__)
-#define PARTGRASP_HD __host__ __device__ __forceinline__
-#else
-#define PARTGRASP_HD inline
-#endif
+#include "host_device.hpp"
 
 namespace partgrasp::search_key {
 

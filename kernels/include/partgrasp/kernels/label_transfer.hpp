@@ -52,6 +52,14 @@ struct TransferOptions {
 void slab_line_map(const SlabSet& test, const SlabSet& data, const SlabPairing& pairing,
                    const TransferOptions& options, std::span<std::int16_t> out);
 
+// The pixel map M(r, c) = (ρ(r), γ(c)) of spec §3 as its two line maps: out[0..H) = ρ, the
+// dataset row of each test row, out[H..H + W) = γ, the dataset column of each test column; -1
+// outside every matched block. An empty pairing (m = n = 0) is the identity, clipped to the
+// dataset image (data_width × data_height). Throws std::invalid_argument on a pairing that does
+// not belong to the slab sets or a map past the dataset image.
+void pixel_map(const SlabImage& test, const SlabImage& data, const BishMatch& match, int data_width,
+               int data_height, const TransferOptions& options, std::span<std::int16_t> out);
+
 // L_T (spec §3): for each test object pixel (G_T = 1) inside a mapped rectangle, the label of
 // the dataset pixel M(r, c), or of the nearest labelled pixel when M lands on background; -1
 // elsewhere. `out` is the caller's W·H buffer. `scratch` holds test.rows.lines +
