@@ -1,9 +1,13 @@
 partgrasp_layer_sources(kernel_sources ${CMAKE_CURRENT_SOURCE_DIR}/src)
-# The CUDA search (issue 12): cuda_search.cu with CUDA, else cuda_search_off.cpp, which reports
-# the GPU path unavailable.
+# The CUDA search and label transfer (issue 12): cuda_*.cu with CUDA, else cuda_*_off.cpp, which
+# report the GPU path unavailable. -fmad=false: the transfer's double arithmetic must round as
+# the host's does (label_fill.hpp).
 if(PARTGRASP_CUDA)
-  list(FILTER kernel_sources EXCLUDE REGEX "cuda_search_off\\.cpp$")
-  list(APPEND kernel_sources ${CMAKE_CURRENT_SOURCE_DIR}/src/cuda_search.cu)
+  list(FILTER kernel_sources EXCLUDE REGEX "cuda_[a-z_]*_off\\.cpp$")
+  list(APPEND kernel_sources ${CMAKE_CURRENT_SOURCE_DIR}/src/cuda_search.cu
+    ${CMAKE_CURRENT_SOURCE_DIR}/src/cuda_label_transfer.cu)
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/cuda_label_transfer.cu PROPERTIES
+    COMPILE_OPTIONS "-fmad=false")
 endif()
 add_library(partgrasp_kernels ${kernel_sources})
 add_library(partgrasp::kernels ALIAS partgrasp_kernels)

@@ -12,6 +12,7 @@
 #include <string>
 #include <utility>
 
+#include "cuda_support.cuh"
 #include "flat_bish.hpp"
 #include "partgrasp/kernels/flat_bank.hpp"
 
@@ -19,55 +20,13 @@ namespace partgrasp {
 
 namespace {
 
+using cuda::at;
+using cuda::DeviceArray;
+using cuda::Layout;
+using cuda::Workspace;
+using cuda::WorkspacePool;
 using flat::Key;
 using flat::kNoKey;
-
-void check(cudaError_t status, const char* call) {
-  if (status != cudaSuccess)
-    throw CudaUnavailable(std::string("cuda: ") + call + ": " + cudaGetErrorName(status) + ": " +
-                          cudaGetErrorString(status));
-}
-#define PARTGRASP_CUDA_CHECK(call) check((call), #call)
-
-// A device array owned by its host handle.
-template <typename T>
-class DeviceArray {
- public:
-  DeviceArray() = default;
-  explicit DeviceArray(std::size_t count) : count_(count) {
-    // One element at least: a zero-byte cudaMalloc may return null, which reads as "absent".
-    PARTGRASP_CUDA_CHECK(cudaMalloc(&data_, std::max<std::size_t>(count, 1) * sizeof(T)));
-  }
-  ~DeviceArray() {
-    if (data_ != nullptr) cudaFree(data_);
-  }
-  DeviceArray(DeviceArray&& o) noexcept
-      : data_(std::exchange(o.data_, nullptr)), count_(std::exchange(o.count_, 0)) {}
-  DeviceArray& operator=(DeviceArray&& o) noexcept {
-    std::swap(data_, o.data_);
-    std::swap(count_, o.count_);
-    return *this;
-  }
-  T* get() const { return data_; }
-  std::size_t bytes() const { return count_ * sizeof(T); }
-
- private:
-  T* data_ = nullptr;
-  std::size_t count_ = 0;
-};
-
-// A stream of one call, so that calls from several threads do not wait on each other.
-class Stream {
- public:
-  Stream() { PARTGRASP_CUDA_CHECK(cudaStreamCreateWithFlags(&stream_, cudaStreamNonBlocking)); }
-  ~Stream() { cudaStreamDestroy(stream_); }
-  Stream(const Stream&) = delete;
-  Stream& operator=(const Stream&) = delete;
-  cudaStream_t get() const { return stream_; }
-
- private:
-  cudaStream_t stream_ = nullptr;
-};
 
 // The least key over the 32 lanes of a warp (every lane must take part).
 __device__ inline Key warp_min(Key key) {
@@ -204,38 +163,6 @@ CudaDeviceInfo cuda_device_info() {
 
 namespace {
 
-// What one call needs on the device, kept between calls (a pool of them, one per concurrent
-// call): its stream, one device buffer for everything it uploads and computes, and the host
-// staging of the upload. One allocation, one copy each way: a call of 40 queries is short, and
-// cudaMalloc and cudaFree (which synchronises) would otherwise take most of its time.
-struct Workspace {
-  Stream stream;
-  DeviceArray<unsigned char> buffer;
-  std::vector<unsigned char> staging;
-
-  unsigned char* reserve(std::size_t bytes) {
-    if (buffer.bytes() < bytes) buffer = DeviceArray<unsigned char>(bytes + bytes / 2);
-    return buffer.get();
-  }
-};
-
-template <typename T>
-T* at(unsigned char* base, std::size_t offset) {
-  return reinterpret_cast<T*>(base + offset);
-}
-
-// Byte offsets of arrays placed one after the other in a buffer, each 256-byte aligned.
-struct Layout {
-  std::size_t size = 0;
-  template <typename T>
-  std::size_t add(std::size_t count) {
-    size = (size + 255) & ~std::size_t{255};
-    const std::size_t offset = size;
-    size += count * sizeof(T);
-    return offset;
-  }
-};
-
 // Where a FlatSlabBank's arrays lie in a buffer that Layout lays out: the bank is uploaded so,
 // once, and each call's queries so, in its workspace.
 struct Placement {
@@ -289,8 +216,7 @@ struct CudaImageBank::Impl {
   int images = 0;
   DeviceArray<unsigned char> buffer;  // the bank's arrays, placed as Placement says
   flat::BankView bank{};
-  mutable std::mutex pool_mutex;
-  mutable std::vector<std::unique_ptr<Workspace>> pool;
+  WorkspacePool pool;
 
   explicit Impl(const FlatSlabBank& flat) : images(flat.images()) {
     Layout layout;
@@ -301,18 +227,6 @@ struct CudaImageBank::Impl {
     PARTGRASP_CUDA_CHECK(
         cudaMemcpy(buffer.get(), host.data(), layout.size, cudaMemcpyHostToDevice));
     bank = view_at(buffer.get(), placement);
-  }
-
-  std::unique_ptr<Workspace> take() const {
-    std::lock_guard<std::mutex> lock(pool_mutex);
-    if (pool.empty()) return std::make_unique<Workspace>();
-    std::unique_ptr<Workspace> w = std::move(pool.back());
-    pool.pop_back();
-    return w;
-  }
-  void give(std::unique_ptr<Workspace> w) const {
-    std::lock_guard<std::mutex> lock(pool_mutex);
-    pool.push_back(std::move(w));
   }
 
   // What one call searches, in the forms of flat::Search.
@@ -433,7 +347,7 @@ std::vector<NearestImage> CudaImageBank::Impl::search(const Request& request,
   const std::size_t o_leaders = layout.add<Key>(options.prune ? per_launch * groups : 0);
   const std::size_t o_keys = layout.add<Key>(options.prune ? per_launch * columns : 0);
 
-  std::unique_ptr<Workspace> w = take();
+  std::unique_ptr<Workspace> w = pool.take();
   const cudaStream_t s = w->stream.get();
   unsigned char* device = w->reserve(layout.size);
   w->staging.resize(upload);
@@ -487,7 +401,7 @@ std::vector<NearestImage> CudaImageBank::Impl::search(const Request& request,
       if (stats != nullptr) stats->evaluated += std::int64_t(host_result[per_launch + k]);
     }
   }
-  give(std::move(w));
+  pool.give(std::move(w));
   return out;
 }
 

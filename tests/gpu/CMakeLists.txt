@@ -41,8 +41,11 @@ file(GLOB kernel_sources ${ROOT}/kernels/src/*.cpp)
 include(${ROOT}/cmake/partgrasp_cuda.cmake)
 if(GPU_CHECK_CUDA)
   partgrasp_enable_cuda()
-  list(FILTER kernel_sources EXCLUDE REGEX "cuda_search_off\\.cpp$")
-  list(APPEND kernel_sources ${ROOT}/kernels/src/cuda_search.cu)
+  list(FILTER kernel_sources EXCLUDE REGEX "cuda_[a-z_]*_off\\.cpp$")
+  list(APPEND kernel_sources ${ROOT}/kernels/src/cuda_search.cu
+    ${ROOT}/kernels/src/cuda_label_transfer.cu)
+  set_source_files_properties(${ROOT}/kernels/src/cuda_label_transfer.cu PROPERTIES
+    COMPILE_OPTIONS "-fmad=false")
 endif()
 add_library(partgrasp_kernels STATIC ${kernel_sources})
 target_include_directories(partgrasp_kernels PUBLIC ${ROOT}/kernels/include)

@@ -13,10 +13,15 @@
 #include <new>
 #include <numbers>
 #include <random>
+#include <span>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
+
+#include "partgrasp/kernels/cuda_label_transfer.hpp"
+#include "partgrasp/kernels/flat_label_bank.hpp"
 
 #include "slab_fixtures.hpp"
 
@@ -1142,6 +1147,233 @@ TEST(TransferEndToEnd, TenAgainstFiveSlabsLabelsEveryMappedObjectPixel) {
                                         : brute_nearest(data_plane, size, size, rho[r], gamma[c]);
           ASSERT_EQ(out[p], expected) << "trial " << trial << " " << r << "," << c;
         }
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Batches: the flat label bank's per-pixel code (the CUDA kernel's) against transfer_labels()
+
+// A bank of label images and a batch of transfers into test views of one size, through random
+// slabs and pairings. Image 0 is 300 x 260 with labels in one corner only, so that its fills
+// reach past the spiral's 64 tabulated rings; image 1 has no label at all. Jobs 0..6 take images
+// 0..6, the others random ones.
+struct TransferBatchFixture {
+  std::vector<std::vector<std::int16_t>> planes;  // per bank image
+  std::vector<LabelRunImage> labels;
+  std::vector<SlabImage> data;
+  std::vector<SlabImage> tests;  // per job
+  std::vector<BishMatch> matches;
+  std::vector<std::vector<std::uint8_t>> masks;
+  std::vector<LabelTransferJob> jobs;
+  int width = 0, height = 0;
+
+  std::vector<const LabelRunImage*> label_pointers() const {
+    std::vector<const LabelRunImage*> out;
+    for (const LabelRunImage& l : labels) out.push_back(&l);
+    return out;
+  }
+};
+
+// `count` slabs that tile lines [0, lines) but for a gap of 0..2 lines after each when `gaps`,
+// with random cuts, so that the pixel map covers most of the image (random_slabs() keeps to
+// short slabs).
+SlabSet spanning_slabs(std::mt19937_64& rng, Direction direction, int count, int lines, int length,
+                       bool gaps) {
+  std::vector<int> cuts;  // the slabs' starts past the first
+  while (int(cuts.size()) < count - 1) {
+    const int cut = 1 + int(rng() % std::uint64_t(lines - 1));
+    if (std::find(cuts.begin(), cuts.end(), cut) == cuts.end()) cuts.push_back(cut);
+  }
+  std::sort(cuts.begin(), cuts.end());
+  cuts.push_back(lines);
+  std::vector<SlabSpec> specs;
+  int start = 0;
+  for (const int next : cuts) {
+    const int end = std::max(start, next - 1 - (gaps ? int(rng() % 3) : 0));
+    specs.push_back({start, end, start + int(rng() % std::uint64_t(end - start + 1)),
+                     random_line(rng, length)});
+    start = next;
+  }
+  return make_slab_set(direction, lines, length, specs);
+}
+
+TransferBatchFixture make_transfer_batch_fixture(std::uint64_t seed, int job_count) {
+  std::mt19937_64 rng(seed);
+  TransferBatchFixture f;
+  const int images = 7;
+  for (int i = 0; i < images; ++i) {
+    const int dw = i == 0 ? 300 : 12 + int(rng() % 60), dh = i == 0 ? 260 : 12 + int(rng() % 60);
+    std::vector<std::int16_t> plane(std::size_t(dw) * dh, -1);
+    if (i == 0) {
+      for (int r = 0; r < 8; ++r)
+        for (int c = 0; c < 10; ++c) plane[std::size_t(r) * dw + c] = std::int16_t((r + c) % 3);
+    } else if (i > 1) {
+      plane = random_label_plane(rng, dw, dh, 4, 0.005);
+    }
+    f.labels.push_back(make_label_run_image(plane, dw, dh));
+    f.planes.push_back(std::move(plane));
+    SlabImage d;
+    d.rows = spanning_slabs(rng, Direction::rows, 1 + int(rng() % 5), dh, dw, i % 2 == 0);
+    d.cols = spanning_slabs(rng, Direction::cols, 1 + int(rng() % 5), dw, dh, i % 2 == 0);
+    f.data.push_back(std::move(d));
+  }
+  f.width = 40 + int(rng() % 30);
+  f.height = 40 + int(rng() % 30);
+  std::vector<int> image_of(job_count, 0);
+  for (int k = 0; k < job_count; ++k) {
+    const int image = k < images ? k : int(rng() % images);
+    image_of[k] = image;
+    const int mr = 1 + int(rng() % 5), mc = 1 + int(rng() % 5);
+    SlabImage t;
+    t.rows = spanning_slabs(rng, Direction::rows, mr, f.height, f.width, k % 3 == 0);
+    t.cols = spanning_slabs(rng, Direction::cols, mc, f.width, f.height, k % 3 == 0);
+    BishMatch match;
+    match.rows = random_pairing(rng, mr, f.data[image].rows.count());
+    match.cols = random_pairing(rng, mc, f.data[image].cols.count());
+    f.tests.push_back(std::move(t));
+    f.matches.push_back(match);
+    f.masks.push_back(random_mask(rng, f.width, f.height, 0.7));
+  }
+  // The jobs point into the vectors above, which are final now.
+  for (int k = 0; k < job_count; ++k)
+    f.jobs.push_back({view_of(f.masks[k], f.width, f.height), &f.tests[k], &f.data[image_of[k]],
+                      &f.matches[k], std::int32_t(image_of[k])});
+  return f;
+}
+
+// transfer_labels() of every job, one W·H plane each; counts the pixels it filled (M(r, c)
+// unlabelled, a label found) and those filled from farther than the spiral's table.
+struct CpuTransfer {
+  std::vector<std::int16_t> planes;
+  std::int64_t labelled = 0, filled = 0, filled_far = 0;
+};
+
+CpuTransfer cpu_transfer(const TransferBatchFixture& f, bool compat) {
+  CpuTransfer out;
+  const std::size_t pixels = std::size_t(f.width) * f.height;
+  out.planes.assign(f.jobs.size() * pixels, 77);
+  std::vector<std::int16_t> lines(std::size_t(f.width + f.height));
+  for (std::size_t k = 0; k < f.jobs.size(); ++k) {
+    const LabelTransferJob& job = f.jobs[k];
+    const LabelRunImage& labels = f.labels[job.image];
+    transfer_labels(job.mask, *job.test, *job.data, *job.match, labels, TransferOptions{compat},
+                    lines, std::span(out.planes).subspan(k * pixels, pixels));
+    pixel_map(*job.test, *job.data, *job.match, labels.width, labels.height,
+              TransferOptions{compat}, lines);
+    for (int r = 0; r < f.height; ++r)
+      for (int c = 0; c < f.width; ++c) {
+        const std::int16_t label = out.planes[k * pixels + std::size_t(r) * f.width + c];
+        if (label < 0) continue;
+        ++out.labelled;
+        const int ii = lines[r], jj = lines[f.height + c];
+        if (labels.at(ii, jj) >= 0) continue;
+        ++out.filled;
+        // Image 0's labels fill rows 0..7, columns 0..9: a fill from over 70 pixels away.
+        const int dr = std::max(ii - 7, 0), dc = std::max(jj - 9, 0);
+        out.filled_far += job.image == 0 && dr * dr + dc * dc > 70 * 70;
+      }
+  }
+  return out;
+}
+
+TEST(FlatTransferLabels, EqualsTransferLabelsOnRandomBatches) {
+  for (const std::uint64_t seed : {1u, 2u, 3u, 4u, 5u}) {
+    const TransferBatchFixture f = make_transfer_batch_fixture(seed, 40);
+    const FlatLabelBank bank = make_flat_label_bank(f.label_pointers());
+    ASSERT_EQ(bank.images(), 7);
+    for (const bool compat : {true, false}) {
+      const CpuTransfer cpu = cpu_transfer(f, compat);
+      std::vector<std::int16_t> flat(cpu.planes.size(), 55);
+      flat_transfer_labels(bank, f.jobs, TransferOptions{compat}, flat);
+      const std::size_t pixels = std::size_t(f.width) * f.height;
+      for (std::size_t p = 0; p < flat.size(); ++p)
+        ASSERT_EQ(flat[p], cpu.planes[p]) << "seed " << seed << " compat " << compat << " job "
+                                          << p / pixels << " pixel " << p % pixels;
+      // The batches exercise what they are meant to: direct labels, fills, far fills.
+      EXPECT_GT(cpu.labelled, 40000) << "seed " << seed;
+      EXPECT_GT(cpu.filled, 20000) << "seed " << seed;
+      EXPECT_GT(cpu.filled_far, 1000) << "seed " << seed;
+    }
+  }
+}
+
+TEST(FlatTransferLabels, FlattensEveryImageInOrder) {
+  const TransferBatchFixture f = make_transfer_batch_fixture(9, 8);
+  const FlatLabelBank bank = make_flat_label_bank(f.label_pointers());
+  std::size_t runs = 0;
+  for (int i = 0; i < bank.images(); ++i) {
+    const LabelRunImage& image = f.labels[i];
+    EXPECT_EQ(bank.width[i], image.width);
+    EXPECT_EQ(bank.height[i], image.height);
+    for (int r = 0; r < image.height; ++r) {
+      const std::uint32_t b = bank.row_offsets[bank.row_begin[i] + r];
+      const std::uint32_t e = bank.row_offsets[bank.row_begin[i] + r + 1];
+      const std::span<const LabelRun> row = image.row(r);
+      ASSERT_EQ(e - b, row.size()) << "image " << i << " row " << r;
+      for (std::size_t k = 0; k < row.size(); ++k) EXPECT_EQ(bank.runs[b + k], row[k]);
+    }
+    runs += image.runs.size();
+  }
+  EXPECT_EQ(bank.runs.size(), runs);
+  EXPECT_GT(bank.bytes(), runs * sizeof(LabelRun));
+  const LabelRunImage* null_entry[] = {nullptr};
+  EXPECT_THROW(make_flat_label_bank(null_entry), std::invalid_argument);
+}
+
+TEST(FlatTransferLabels, RejectsBadJobsNamingThem) {
+  TransferBatchFixture f = make_transfer_batch_fixture(11, 3);
+  const FlatLabelBank bank = make_flat_label_bank(f.label_pointers());
+  const std::size_t pixels = std::size_t(f.width) * f.height;
+  std::vector<std::int16_t> out(3 * pixels);
+  auto message = [&](std::vector<LabelTransferJob> jobs, std::size_t out_size) -> std::string {
+    try {
+      flat_transfer_labels(bank, jobs, {}, std::span(out).first(out_size));
+    } catch (const std::invalid_argument& e) {
+      return e.what();
+    }
+    return "no error";
+  };
+  EXPECT_EQ(message(f.jobs, out.size()), "no error");
+  auto jobs = f.jobs;
+  jobs[1].image = 7;
+  EXPECT_NE(message(jobs, out.size()).find("job 1 names label image 7, expected 0..6"),
+            std::string::npos);
+  jobs = f.jobs;
+  jobs[2].match = nullptr;
+  EXPECT_NE(message(jobs, out.size()).find("job 2 has a null"), std::string::npos);
+  jobs = f.jobs;
+  jobs[1].mask.width -= 1;
+  EXPECT_NE(message(jobs, out.size()).find("job 1 has a"), std::string::npos);
+  jobs = f.jobs;
+  jobs[1].test = &f.tests[0];
+  jobs[1].match = &f.matches[2];  // a pairing of other slab sets
+  EXPECT_NE(message(jobs, out.size()).find("job 1: "), std::string::npos);
+  EXPECT_NE(message(f.jobs, out.size() - 1).find("expected 3 jobs x"), std::string::npos);
+}
+
+// The same on the GPU: the CUDA kernel's planes equal transfer_labels()'s. Skips, saying why,
+// where there is no usable GPU; there the bank must refuse with CudaUnavailable.
+TEST(CudaLabelBank, EqualsTransferLabelsOnRandomBatches) {
+  const CudaDeviceInfo info = cuda_device_info();
+  if (!info.available) {
+    const TransferBatchFixture f = make_transfer_batch_fixture(1, 1);
+    EXPECT_THROW(CudaLabelBank(f.label_pointers()), CudaUnavailable);
+    GTEST_SKIP() << "no usable GPU: " << info.reason;
+  }
+  for (const std::uint64_t seed : {1u, 2u, 3u, 4u, 5u}) {
+    const TransferBatchFixture f = make_transfer_batch_fixture(seed, 40);
+    const CudaLabelBank bank(f.label_pointers());
+    EXPECT_EQ(bank.size(), 7);
+    EXPECT_GT(bank.device_bytes(), 0u);
+    for (const bool compat : {true, false}) {
+      const CpuTransfer cpu = cpu_transfer(f, compat);
+      std::vector<std::int16_t> gpu(cpu.planes.size(), 55);
+      bank.transfer_labels(f.jobs, TransferOptions{compat}, gpu);
+      const std::size_t pixels = std::size_t(f.width) * f.height;
+      for (std::size_t p = 0; p < gpu.size(); ++p)
+        ASSERT_EQ(gpu[p], cpu.planes[p]) << "seed " << seed << " compat " << compat << " job "
+                                         << p / pixels << " pixel " << p % pixels;
     }
   }
 }
