@@ -8,19 +8,24 @@
 # The GPU machine has CUDA, CMake and a compiler but none of partgrasp's other dependencies and
 # no network, so `prepare` gathers what the check needs into .gpu-check/ (git-ignored; the
 # device tool carries it): Debian's packages of TBB, Eigen, the EGL/OpenGL headers and glvnd, and
-# GoogleTest's source, unpacked; the slab images of every PSB category (from ../shared, which
-# does not travel), exported by the main build; and this machine's 2-core CPU figures.
+# GoogleTest's source, unpacked; the slab images of every PSB category and the Cup images' labels
+# (from ../shared, which does not travel), exported by the main build; and this machine's 2-core
+# CPU figures.
 #
 # The check then builds tests/gpu (a standalone CMake project: the kernels with the CUDA search,
 # the projection part of the engine, the GPU tests and the benchmark) and runs
 #   kernels_flat_bank_test     the per-pair device code on the host, against bish()
 #   kernels_cuda_search_test   CUDA = CPU search on 40 000 random pairs x 8 option sets, and
 #                              the sub-bank and reverse searches against their definitions
-#   gpu_psb_search_test        CUDA = CPU search on PSB images (1520 x 13 680 pairs)
+#   kernels_label_transfer_test the CUDA label transfer = transfer_labels() on random batches
+#                              (and the CPU transfer against its definitions)
+#   gpu_psb_search_test        CUDA = CPU search on PSB images (1520 x 13 680 pairs), and the
+#                              CUDA label transfer = transfer_labels() on 80 PSB Cup views
 #   engine_projector_egl_test  the EGL backend (device platform on NVIDIA) against the CPU
 #   engine_projector_cuda_test the CUDA splatter = its passes on the host, bit for bit (5 scenes,
 #                              40 views each, and 50 000 surfels), and against the CPU
-#   gpu_bench                  pairs/s and projection times, CPU side on 2 threads
+#   gpu_bench                  pairs/s, projection and label transfer times, CPU side on 2
+#                              threads
 # Logs (build.log, tests.log) and the benchmark's table and JSON go to $OUT when it is set (the
 # device tool, which brings back at most 8 files), else to build-gpu/.
 set -uo pipefail
@@ -57,7 +62,7 @@ prepare() {
   ninja -C build gpu_export_psb_bank gpu_bench >/dev/null
   if [ -f "$shared/data/psb/categories.tsv" ]; then
     # shellcheck disable=SC2046
-    build/tests/gpu_export_psb_bank "$shared/data/psb" "$dir/psb.bank" \
+    build/tests/gpu_export_psb_bank "$shared/data/psb" "$dir/psb.bank" --labels Cup \
       $(tail -n +2 "$shared/data/psb/categories.tsv" | cut -f1)
     build/tests/gpu_bench --psb-bank "$dir/psb.bank" --threads 2 --json "$dir/cpu-2core.json" \
       >"$dir/cpu-2core.md"
@@ -125,8 +130,8 @@ check() {
   # One log for all tests (the device tool brings back at most 8 files).
   local t log="$out/tests.log"
   : >"$log"
-  for t in kernels_flat_bank_test kernels_cuda_search_test gpu_psb_search_test \
-    engine_projector_egl_test engine_projector_cuda_test; do
+  for t in kernels_flat_bank_test kernels_cuda_search_test kernels_label_transfer_test \
+    gpu_psb_search_test engine_projector_egl_test engine_projector_cuda_test; do
     echo "######## $t" >>"$log"
     local one="build-gpu/$t.log"
     if PARTGRASP_GPU_PSB_BANK="$root_dir/$dir/psb.bank" build-gpu/$t >"$one" 2>&1; then
@@ -168,6 +173,10 @@ for backend in ("egl", "cuda"):
     ms = gpu["projection"].get(backend + "_ms", 0)
     print(f"- projection, 40 views, {backend}:", ratio(splat, ms) if ms > 0 else "not measured",
           "(target 10x)")
+if "transfer" in gpu and "transfer" in cpu and cpu["transfer"]["views"] > 0:
+    ms = gpu["transfer"]["gpu_ms"]
+    print(f"- label transfer, {cpu['transfer']['views']} PSB views:",
+          ratio(cpu["transfer"]["cpu_ms"], ms) if ms > 0 else "not measured")
 PY
   fi
   echo "gpu-check: $([ $failed -eq 0 ] && echo passed || echo FAILED) in $((SECONDS - start)) s"

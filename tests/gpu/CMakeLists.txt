@@ -1,12 +1,14 @@
 # The GPU check (issue 12, scripts/gpu-check.sh): a standalone build of what runs on the GPU, for
 # a machine that has CUDA and a GPU but none of partgrasp's other dependencies (no PCL, Embree,
 # OctoMap...). It compiles, from the same sources as the main build:
-#   - the kernels library with the CUDA search (all of kernels/),
+#   - the kernels library with the CUDA search and label transfer (all of kernels/),
 #   - the projection part of the engine (the CPU splatter, the EGL backend and the CUDA
 #     splatter),
 # and the tests and the benchmark that need a GPU:
-#   - kernels_cuda_search_test, kernels_flat_bank_test (tests/kernels),
-#   - gpu_psb_search_test: CUDA = CPU search on PSB images (a bank exported by the main build),
+#   - kernels_cuda_search_test, kernels_flat_bank_test, kernels_label_transfer_test
+#     (tests/kernels),
+#   - gpu_psb_search_test: CUDA = CPU search and label transfer on PSB images (a bank exported by
+#     the main build),
 #   - engine_projector_egl_test (tests/engine): EGL device platform against the CPU splatter,
 #   - engine_projector_cuda_test (tests/engine): the CUDA splatter against its passes on the
 #     host (bit for bit) and against the CPU splatter,
@@ -90,11 +92,13 @@ function(gpu_check_test name source)
 endfunction()
 gpu_check_test(kernels_cuda_search_test ${ROOT}/tests/kernels/cuda_search_test.cpp)
 gpu_check_test(kernels_flat_bank_test ${ROOT}/tests/kernels/flat_bank_test.cpp)
+gpu_check_test(kernels_label_transfer_test ${ROOT}/tests/kernels/label_transfer_test.cpp)
 gpu_check_test(gpu_psb_search_test ${CMAKE_CURRENT_SOURCE_DIR}/psb_search_test.cpp)
 gpu_check_test(engine_projector_egl_test ${ROOT}/tests/engine/projector_egl_test.cpp)
 gpu_check_test(engine_projector_cuda_test ${ROOT}/tests/engine/projector_cuda_test.cpp)
 target_include_directories(kernels_cuda_search_test PRIVATE ${ROOT}/tests/kernels)
 target_include_directories(kernels_flat_bank_test PRIVATE ${ROOT}/tests/kernels)
+target_include_directories(kernels_label_transfer_test PRIVATE ${ROOT}/tests/kernels)
 target_include_directories(gpu_psb_search_test PRIVATE ${ROOT}/tests/kernels)
 
 add_executable(gpu_bench ${CMAKE_CURRENT_SOURCE_DIR}/gpu_bench.cpp)

@@ -1,7 +1,7 @@
-// A FlatSlabBank in a file, for the GPU check: the main build exports the slab images of a PSB
-// dataset (export_psb_bank.cpp) and the GPU machine, which cannot build the dataset (no PCL),
-// reads them back (psb_search_test.cpp, gpu_bench.cpp). Test tooling, not a product format:
-// magic "PGFLATB1", then each array as a uint64 element count and its bytes.
+// A FlatSlabBank (and some images' labels) in a file, for the GPU check: the main build exports the
+// slab images of a PSB dataset (export_psb_bank.cpp) and the GPU machine, which cannot build the
+// dataset (no PCL), reads them back (psb_search_test.cpp, gpu_bench.cpp). Test tooling, not a
+// product format: magic "PGFLATB1", then each array as a uint64 element count and its bytes.
 #pragma once
 
 #include <cstdint>
@@ -13,6 +13,8 @@
 #include <vector>
 
 #include "partgrasp/kernels/flat_bank.hpp"
+#include "partgrasp/kernels/flat_label_bank.hpp"
+#include "partgrasp/kernels/label_transfer.hpp"
 #include "partgrasp/kernels/runs.hpp"
 #include "partgrasp/kernels/slabs.hpp"
 
@@ -99,6 +101,85 @@ inline std::vector<SlabImage> slab_images_of(const FlatSlabBank& b) {
       set.slabs = std::move(slabs);
       set.runs = std::move(runs);
     }
+  return out;
+}
+
+// Some bank images with everything label transfer reads (psb_transfer_jobs.hpp): their bank ids,
+// their full slab images (slab_images_of() keeps one line per slab, the pixel map needs the line
+// ranges) and their label images as a FlatLabelBank. File: magic "PGFLATL1", the ids, per image
+// and direction {lines, length} and the slab and run arrays, then the label bank's arrays.
+struct LabelledImages {
+  std::vector<std::int32_t> ids;  // into the slab bank of the same export
+  std::vector<SlabImage> slabs;
+  FlatLabelBank labels;
+};
+
+inline void save_labelled_images(const LabelledImages& l, const std::filesystem::path& path) {
+  const std::filesystem::path tmp = path.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    out.write("PGFLATL1", 8);
+    using flat_file_detail::put;
+    put(out, l.ids);
+    for (const SlabImage& image : l.slabs)
+      for (const SlabSet* set : {&image.rows, &image.cols}) {
+        put(out, std::vector<std::int32_t>{set->lines, set->length});
+        put(out, std::vector<Slab>(set->slabs.begin(), set->slabs.end()));
+        put(out, std::vector<Run>(set->runs.begin(), set->runs.end()));
+      }
+    const FlatLabelBank& b = l.labels;
+    put(out, b.width), put(out, b.height), put(out, b.last_ring), put(out, b.row_begin);
+    put(out, b.row_offsets), put(out, b.runs);
+    if (!out) throw std::runtime_error(tmp.string() + ": write failed");
+  }
+  std::filesystem::rename(tmp, path);
+}
+
+inline LabelledImages load_labelled_images(const std::filesystem::path& path) {
+  const std::string file = path.string();
+  std::ifstream in(path, std::ios::binary);
+  char magic[8] = {};
+  in.read(magic, 8);
+  if (!in || std::memcmp(magic, "PGFLATL1", 8) != 0)
+    throw std::runtime_error(file + ": not a labelled-images file (magic PGFLATL1)");
+  LabelledImages l;
+  using flat_file_detail::get;
+  get(in, l.ids, file);
+  l.slabs.resize(l.ids.size());
+  for (SlabImage& image : l.slabs)
+    for (SlabSet* set : {&image.rows, &image.cols}) {
+      std::vector<std::int32_t> size;
+      std::vector<Slab> slabs;
+      std::vector<Run> runs;
+      get(in, size, file), get(in, slabs, file), get(in, runs, file);
+      if (size.size() != 2) throw std::runtime_error(file + ": corrupt slab set");
+      set->direction = set == &image.rows ? Direction::rows : Direction::cols;
+      set->lines = size[0];
+      set->length = size[1];
+      set->slabs = std::move(slabs);
+      set->runs = std::move(runs);
+    }
+  FlatLabelBank& b = l.labels;
+  get(in, b.width, file), get(in, b.height, file), get(in, b.last_ring, file);
+  get(in, b.row_begin, file), get(in, b.row_offsets, file), get(in, b.runs, file);
+  if (b.images() != int(l.ids.size())) throw std::runtime_error(file + ": corrupt label bank");
+  return l;
+}
+
+// The LabelRunImages a FlatLabelBank was made from.
+inline std::vector<LabelRunImage> label_run_images_of(const FlatLabelBank& b) {
+  std::vector<LabelRunImage> out(std::size_t(b.images()));
+  for (int i = 0; i < b.images(); ++i) {
+    LabelRunImage& image = out[i];
+    image.width = b.width[i];
+    image.height = b.height[i];
+    const std::uint32_t* rows = b.row_offsets.data() + b.row_begin[i];
+    std::vector<std::uint32_t> offsets(std::size_t(image.height) + 1);
+    for (int r = 0; r <= image.height; ++r) offsets[r] = rows[r] - rows[0];
+    image.runs =
+        std::vector<LabelRun>(b.runs.begin() + rows[0], b.runs.begin() + rows[image.height]);
+    image.offsets = std::move(offsets);
+  }
   return out;
 }
 

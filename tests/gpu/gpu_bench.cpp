@@ -1,7 +1,8 @@
 // The GPU check's benchmark (issue 12): the pairs/s of the CUDA nearest-image search against the
 // CPU search, and the time of projecting 40 views at 256² of 50 k surfels with the EGL and CUDA
-// backends against the CPU splatter. The CPU side runs on --threads threads (default 2, the build
-// machines' count) so that the ratios compare against the 2-core CPU path.
+// backends against the CPU splatter, and of transferring the labels of 40 PSB views (when the
+// bank's .labels file is there) on the GPU against the CPU. The CPU side runs on --threads threads
+// (default 2, the build machines' count) so that the ratios compare against the 2-core CPU path.
 //
 //   gpu_bench [--psb-bank FILE] [--threads N] [--json FILE]
 //
@@ -15,10 +16,12 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <memory>
 #include <random>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -29,9 +32,11 @@
 #include "partgrasp/engine/splat_passes.hpp"
 #include "partgrasp/engine/threads.hpp"
 #include "partgrasp/engine/view_set.hpp"
+#include "partgrasp/kernels/cuda_label_transfer.hpp"
 #include "partgrasp/kernels/cuda_search.hpp"
 #include "partgrasp/kernels/flat_bank.hpp"
 #include "partgrasp/kernels/image_search.hpp"
+#include "psb_transfer_jobs.hpp"
 #include "slab_fixtures.hpp"
 #include "test_support.hpp"
 
@@ -219,6 +224,41 @@ int main(int argc, char** argv) {
     }
   }
 
+  // ---- label transfer: 40 PSB views, each into its nearest labelled image (segmentation's
+  // step 2), when the export wrote the labels (PSB_BANK.labels) ----
+  double transfer_cpu_s = 0, transfer_gpu_s = 0;
+  bool transfer_same = true;
+  std::size_t transfer_views = 0;
+  std::string transfer_note = "no labels file";
+  const std::string labels_file = psb_bank.empty() ? "" : psb_bank + ".labels";
+  if (!labels_file.empty() && std::filesystem::exists(labels_file)) {
+    const pg::test::LabelledImages labelled = pg::test::load_labelled_images(labels_file);
+    const pg::test::PsbTransferJobs t = pg::test::make_psb_transfer_jobs(labelled, 40);
+    transfer_views = t.jobs.size();
+    const std::size_t pixels = std::size_t(t.width) * t.height;
+    const pg::TransferOptions transfer{};
+    std::vector<std::int16_t> cpu_planes(t.jobs.size() * pixels);
+    transfer_cpu_s = median_seconds(5, [&] {
+      tbb::parallel_for(std::size_t{0}, t.jobs.size(), [&](std::size_t k) {
+        std::vector<std::int16_t> scratch(std::size_t(t.width + t.height));
+        const pg::LabelTransferJob& job = t.jobs[k];
+        pg::transfer_labels(job.mask, *job.test, *job.data, *job.match, t.labels[job.image],
+                            transfer, scratch, std::span(cpu_planes).subspan(k * pixels, pixels));
+      });
+    });
+    transfer_note = "CPU transfer_labels()";
+    if (info.available) {
+      std::vector<const pg::LabelRunImage*> label_images;
+      for (const pg::LabelRunImage& l : t.labels) label_images.push_back(&l);
+      const pg::CudaLabelBank label_bank(label_images);
+      std::vector<std::int16_t> gpu_planes(cpu_planes.size());
+      transfer_gpu_s =
+          median_seconds(5, [&] { label_bank.transfer_labels(t.jobs, transfer, gpu_planes); });
+      transfer_same = gpu_planes == cpu_planes;
+      transfer_note = transfer_same ? "GPU labels equal the CPU's" : "GPU labels DIFFER";
+    }
+  }
+
   // ---- projection: 40 views at 256² of a 50 k-surfel sphere ----
   const pg::SurfelCloud cloud =
       pg::test::sphere_cloud(50000, 0.5f, 3.f * 0.5f / std::sqrt(50000.f));
@@ -280,6 +320,12 @@ int main(int argc, char** argv) {
                 views.size(), backend, 1e3 * splat_s,
                 gpu_s > 0 ? std::to_string(1e3 * gpu_s).c_str() : "-",
                 gpu_s > 0 ? (std::to_string(splat_s / gpu_s) + "x").c_str() : "-");
+  if (transfer_views > 0)
+    std::printf(
+        "| label transfer, %zu PSB views 256^2 (compat fill): ms | %.2f | %s | %s |\n",
+        transfer_views, 1e3 * transfer_cpu_s,
+        transfer_gpu_s > 0 ? std::to_string(1e3 * transfer_gpu_s).c_str() : "-",
+        transfer_gpu_s > 0 ? (std::to_string(transfer_cpu_s / transfer_gpu_s) + "x").c_str() : "-");
   std::printf(
       "\nPairs evaluated (the rest pruned by the lower bound): CPU search %lld (%.3f%%), "
       "the GPU's passes %lld (%.3f%%) on the host, %s on the GPU.\n",
@@ -293,9 +339,9 @@ int main(int argc, char** argv) {
   const bool all_same = whole.same && per_sub_bank.same && reverse.same;
   std::printf(
       "\nCUDA answers equal the CPU's on every query of the three searches: %s. Bank "
-      "upload %.3f s. EGL: %s. CUDA splatter: %s.\n",
+      "upload %.3f s. EGL: %s. CUDA splatter: %s. Label transfer: %s.\n",
       info.available ? (all_same ? "yes" : "NO") : "not run", upload_s, egl_note.c_str(),
-      cuda_note.c_str());
+      cuda_note.c_str(), transfer_note.c_str());
 
   if (!json_path.empty()) {
     std::ofstream out(json_path);
@@ -314,7 +360,10 @@ int main(int argc, char** argv) {
         << ", \"plane_mb\": " << plane_bytes / 1e6 << ", \"host_copy_ms\": " << 1e3 * copy_s
         << ", \"egl\": " << json_string(egl_note) << ", \"cuda_ms\": " << 1e3 * cuda_s
         << ", \"cuda\": " << json_string(cuda_note)
-        << ", \"cuda_same_as_host_passes\": " << (cuda_same ? "true" : "false") << "}}\n";
+        << ", \"cuda_same_as_host_passes\": " << (cuda_same ? "true" : "false")
+        << "}, \"transfer\": {\"views\": " << transfer_views
+        << ", \"cpu_ms\": " << 1e3 * transfer_cpu_s << ", \"gpu_ms\": " << 1e3 * transfer_gpu_s
+        << ", \"same_labels\": " << (transfer_same ? "true" : "false") << "}}\n";
   }
-  return (info.available && !all_same) || !cuda_same ? 1 : 0;
+  return (info.available && !all_same) || !cuda_same || !transfer_same ? 1 : 0;
 }

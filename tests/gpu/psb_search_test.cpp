@@ -3,15 +3,20 @@
 // the file in PARTGRASP_GPU_PSB_BANK). Skips, saying so, without the file or without a GPU.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <span>
+#include <string>
 #include <vector>
 
 #include "flat_bank_file.hpp"
+#include "partgrasp/kernels/cuda_label_transfer.hpp"
 #include "partgrasp/kernels/cuda_search.hpp"
 #include "partgrasp/kernels/flat_bank.hpp"
 #include "partgrasp/kernels/image_search.hpp"
+#include "psb_transfer_jobs.hpp"
 #include "slab_fixtures.hpp"
 
 namespace partgrasp {
@@ -80,6 +85,78 @@ TEST(GpuPsbSearch, CudaEqualsCpuOnPsbImages) {
     std::cout << "[ psb ] reverse, compat " << compat << ": " << bank.size() << " images x "
               << views.size() << " views, " << stats.evaluated << " pairs evaluated, " << differ
               << " answers differ\n";
+  }
+}
+
+// Label transfer on PSB views (psb_transfer_jobs.hpp): the labels of one category, exported next
+// to the bank (PARTGRASP_GPU_PSB_BANK + ".labels"). The flat per-pixel code on the host, then the
+// CUDA kernel, against transfer_labels(), in both fill modes.
+class GpuPsbTransfer : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const char* path = std::getenv("PARTGRASP_GPU_PSB_BANK");
+    const std::string file = path == nullptr ? "" : std::string(path) + ".labels";
+    if (file.empty() || !std::filesystem::exists(file))
+      GTEST_SKIP() << "no PARTGRASP_GPU_PSB_BANK.labels file: PSB transfer test skipped";
+    labelled_ = test::load_labelled_images(file);
+    jobs_ = test::make_psb_transfer_jobs(labelled_, 80);
+    ASSERT_GE(jobs_.jobs.size(), 40u);
+  }
+
+  // transfer_labels() of every job, and how many pixels it labelled.
+  std::vector<std::int16_t> cpu_planes(bool compat, std::int64_t* labelled) const {
+    const std::size_t pixels = std::size_t(jobs_.width) * jobs_.height;
+    std::vector<std::int16_t> planes(jobs_.jobs.size() * pixels);
+    std::vector<std::int16_t> scratch(std::size_t(jobs_.width + jobs_.height));
+    for (std::size_t k = 0; k < jobs_.jobs.size(); ++k) {
+      const LabelTransferJob& job = jobs_.jobs[k];
+      transfer_labels(job.mask, *job.test, *job.data, *job.match, jobs_.labels[job.image],
+                      TransferOptions{compat}, scratch,
+                      std::span(planes).subspan(k * pixels, pixels));
+    }
+    *labelled = std::count_if(planes.begin(), planes.end(), [](std::int16_t l) { return l >= 0; });
+    return planes;
+  }
+
+  void expect_equal(const std::vector<std::int16_t>& got, const std::vector<std::int16_t>& want,
+                    const char* who, bool compat) const {
+    ASSERT_EQ(got.size(), want.size());
+    std::int64_t differ = 0;
+    for (std::size_t p = 0; p < got.size(); ++p) differ += got[p] != want[p];
+    EXPECT_EQ(differ, 0) << who << " compat " << compat;
+    std::cout << "[ psb ] transfer, " << who << ", compat " << compat << ": " << jobs_.jobs.size()
+              << " views of " << jobs_.width << "x" << jobs_.height << ", " << differ
+              << " labels differ\n";
+  }
+
+  test::LabelledImages labelled_;
+  test::PsbTransferJobs jobs_;
+};
+
+TEST_F(GpuPsbTransfer, FlatCodeEqualsTheCpu) {
+  const FlatLabelBank& bank = labelled_.labels;
+  for (const bool compat : {true, false}) {
+    std::int64_t labelled = 0;
+    const std::vector<std::int16_t> cpu = cpu_planes(compat, &labelled);
+    EXPECT_GT(labelled, 100000);
+    std::vector<std::int16_t> flat(cpu.size(), 55);
+    flat_transfer_labels(bank, jobs_.jobs, TransferOptions{compat}, flat);
+    expect_equal(flat, cpu, "host passes", compat);
+  }
+}
+
+TEST_F(GpuPsbTransfer, CudaEqualsTheCpu) {
+  const CudaDeviceInfo info = cuda_device_info();
+  if (!info.available) GTEST_SKIP() << "no GPU: " << info.reason;
+  std::vector<const LabelRunImage*> images;
+  for (const LabelRunImage& l : jobs_.labels) images.push_back(&l);
+  const CudaLabelBank bank(images);
+  for (const bool compat : {true, false}) {
+    std::int64_t labelled = 0;
+    const std::vector<std::int16_t> cpu = cpu_planes(compat, &labelled);
+    std::vector<std::int16_t> gpu(cpu.size(), 55);
+    bank.transfer_labels(jobs_.jobs, TransferOptions{compat}, gpu);
+    expect_equal(gpu, cpu, "cuda", compat);
   }
 }
 

@@ -73,6 +73,12 @@ std::vector<const SlabImage*> PartDataset::bank() const {
   for (const DatasetImage& image : images) out.push_back(&image.slabs);
   return out;
 }
+std::vector<const LabelRunImage*> PartDataset::label_bank() const {
+  std::vector<const LabelRunImage*> out;
+  out.reserve(images.size());
+  for (const DatasetImage& image : images) out.push_back(&image.labels);
+  return out;
+}
 std::vector<const SlabImage*> PartDataset::category_bank(int category) const {
   return bank(category_image_ids(category));
 }

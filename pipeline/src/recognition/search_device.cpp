@@ -28,6 +28,27 @@ const CudaImageBank& gpu_images(const PartDataset& dataset) {
   return *bank;
 }
 
+const CudaLabelBank& gpu_labels(const PartDataset& dataset) {
+  const std::shared_ptr<const CudaLabelBank> bank = dataset.gpu_labels.get([&] {
+    try {
+      return std::make_shared<const CudaLabelBank>(dataset.label_bank());
+    } catch (const CudaUnavailable& e) {
+      throw Unavailable(e.what());
+    }
+  });
+  return *bank;
+}
+
+void transfer_labels_on_gpu(const PartDataset& dataset, std::span<const LabelTransferJob> jobs,
+                            const TransferOptions& options, std::span<std::int16_t> out,
+                            const char* who) {
+  try {
+    gpu_labels(dataset).transfer_labels(jobs, options, out);
+  } catch (const CudaUnavailable& e) {
+    throw Unavailable(std::string(who) + ": " + e.what());
+  }
+}
+
 namespace {
 
 // `search`(bank, query pointers) on the dataset's GPU images, CudaUnavailable turned into

@@ -117,9 +117,24 @@ Segmentation segment(const PartDataset& ds, int category, const SurfelCloud& clo
   out.match_s = seconds_since(t0);
 
   // Steps 2-3: transfer and back-project, per view in parallel; votes summed in view order so
-  // the sums do not depend on the thread count.
+  // the sums do not depend on the thread count. On the GPU the transfers of all views are one
+  // call, between the matches and the weights, with the CPU's labels.
   t0 = std::chrono::steady_clock::now();
   const int W = test.images.width, H = test.images.height;
+  const std::size_t pixels = std::size_t(W) * H;
+  std::vector<BishMatch> matches(views);
+  tbb::parallel_for(0, views, [&](int k) {
+    matches[k] = bish_match(test.slabs[k], ds.images[out.matched_images[k]].slabs, search.bish);
+  });
+  std::vector<std::int16_t> gpu_transferred;
+  if (options.device == SearchDevice::cuda) {
+    std::vector<LabelTransferJob> jobs(views);
+    for (int k = 0; k < views; ++k)
+      jobs[k] = {test.images.mask_view(k), &test.slabs[k], &ds.images[out.matched_images[k]].slabs,
+                 &matches[k], out.matched_images[k]};
+    gpu_transferred.resize(std::size_t(views) * pixels);
+    transfer_labels_on_gpu(ds, jobs, options.transfer, gpu_transferred, "segment");
+  }
   std::vector<std::vector<Vote>> view_votes(views);
   // Per-thread planes, reused across views: fresh ones would cost a page fault per 4 kB, which
   // was most of this stage's time. Both kernels write every pixel, so reuse changes nothing.
@@ -130,22 +145,26 @@ Segmentation segment(const PartDataset& ds, int category, const SurfelCloud& clo
   tbb::enumerable_thread_specific<Planes> thread_planes;
   tbb::parallel_for(0, views, [&](int k) {
     const DatasetImage& data = ds.images[out.matched_images[k]];
-    const BishMatch match = bish_match(test.slabs[k], data.slabs, search.bish);
+    const BishMatch& match = matches[k];
     Planes& planes = thread_planes.local();
-    std::vector<std::int16_t>& transferred = planes.transferred;
-    std::vector<std::int16_t>& scratch = planes.scratch;
-    std::vector<float>& weights = planes.weights;
-    transferred.resize(std::size_t(W) * H);
-    scratch.resize(std::size_t(W) + H);
-    weights.resize(std::size_t(W) * H);
     const MaskView mask = test.images.mask_view(k);
-    transfer_labels(mask, test.slabs[k], data.slabs, match, data.labels, options.transfer, scratch,
-                    transferred);
+    std::span<const std::int16_t> transferred;
+    if (gpu_transferred.empty()) {
+      planes.transferred.resize(pixels);
+      planes.scratch.resize(std::size_t(W) + H);
+      transfer_labels(mask, test.slabs[k], data.slabs, match, data.labels, options.transfer,
+                      planes.scratch, planes.transferred);
+      transferred = planes.transferred;
+    } else {
+      transferred = std::span(gpu_transferred).subspan(std::size_t(k) * pixels, pixels);
+    }
+    std::vector<float>& weights = planes.weights;
+    weights.resize(pixels);
     vote_weights(mask, test.slabs[k], data.slabs, match, options.weights, options.sigma, weights);
     const std::span<const std::int32_t> index = test.images.index_view(k);
     std::vector<Vote>& votes = view_votes[k];
-    votes.reserve(std::size_t(std::count_if(index.begin(), index.end(),
-                                            [](std::int32_t j) { return j >= 0; })));
+    votes.reserve(std::size_t(
+        std::count_if(index.begin(), index.end(), [](std::int32_t j) { return j >= 0; })));
     for (std::size_t p = 0; p < index.size(); ++p)
       if (index[p] >= 0 && transferred[p] >= 0 && transferred[p] < labels)
         votes.push_back({index[p], transferred[p], weights[p]});

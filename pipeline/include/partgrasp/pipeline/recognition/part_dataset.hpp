@@ -21,27 +21,29 @@
 namespace partgrasp {
 
 class CudaImageBank;  // kernels/cuda_search.hpp
+class CudaLabelBank;  // kernels/cuda_label_transfer.hpp
 class Projector;      // engine/projector.hpp
 
-// The dataset's images on the GPU, uploaded by the first search with SearchDevice::cuda
-// (search_device.hpp) and kept for the next. A copied or moved-to dataset starts without one, so
-// the upload always matches the images it is searched with.
-class GpuImageCache {
+// Part of the dataset on the GPU (Bank: CudaImageBank, the slab images; CudaLabelBank, the label
+// images), uploaded by the first search or transfer with SearchDevice::cuda (search_device.hpp)
+// and kept for the next. A copied or moved-to dataset starts without one, so the upload always
+// matches the images it is used with.
+template <typename Bank>
+class GpuUpload {
  public:
-  GpuImageCache() = default;
-  GpuImageCache(const GpuImageCache&) {}
-  GpuImageCache(GpuImageCache&&) noexcept {}
-  GpuImageCache& operator=(const GpuImageCache&) {
+  GpuUpload() = default;
+  GpuUpload(const GpuUpload&) {}
+  GpuUpload(GpuUpload&&) noexcept {}
+  GpuUpload& operator=(const GpuUpload&) {
     reset();
     return *this;
   }
-  GpuImageCache& operator=(GpuImageCache&&) noexcept {
+  GpuUpload& operator=(GpuUpload&&) noexcept {
     reset();
     return *this;
   }
   // The cached bank, made by `make` under a lock the first time.
-  std::shared_ptr<const CudaImageBank> get(
-      const std::function<std::shared_ptr<const CudaImageBank>()>& make) const {
+  std::shared_ptr<const Bank> get(const std::function<std::shared_ptr<const Bank>()>& make) const {
     std::lock_guard<std::mutex> lock(mutex_);
     if (!bank_) bank_ = make();
     return bank_;
@@ -53,7 +55,7 @@ class GpuImageCache {
 
  private:
   mutable std::mutex mutex_;
-  mutable std::shared_ptr<const CudaImageBank> bank_;
+  mutable std::shared_ptr<const Bank> bank_;
 };
 
 // One rendered view of a dataset cloud.
@@ -99,7 +101,11 @@ struct PartDataset {
   // Pointers to every image, entry i being images[i] (the GPU upload's order).
   std::vector<const SlabImage*> bank() const;
 
-  GpuImageCache gpu;  // `images` on the GPU once a search has run there
+  // Pointers to every image's labels, entry i being images[i].labels.
+  std::vector<const LabelRunImage*> label_bank() const;
+
+  GpuUpload<CudaImageBank> gpu;         // `images`' slabs on the GPU once a search has run there
+  GpuUpload<CudaLabelBank> gpu_labels;  // their labels, once a segmentation has run there
 };
 
 // One labelled training cloud; labels index `label_names`.

@@ -8,6 +8,7 @@
 #include <string_view>
 #include <vector>
 
+#include "partgrasp/kernels/cuda_label_transfer.hpp"
 #include "partgrasp/kernels/cuda_search.hpp"
 #include "partgrasp/pipeline/recognition/part_dataset.hpp"
 
@@ -23,6 +24,17 @@ SearchDevice search_device_from_string(std::string_view name);
 // Unavailable with the reason (no driver, no device, built without CUDA) when the GPU path
 // cannot run here.
 const CudaImageBank& gpu_images(const PartDataset& dataset);
+
+// The dataset's label images on the GPU (CudaLabelBank), uploaded on the first call and cached
+// in dataset.gpu_labels; throws as gpu_images().
+const CudaLabelBank& gpu_labels(const PartDataset& dataset);
+
+// The label transfers of `jobs` (their `image` a dataset image index) on the GPU, as
+// CudaLabelBank::transfer_labels: one W·H plane of `out` per job, identical to transfer_labels().
+// Throws Unavailable, naming `who`, when the GPU path cannot run or a CUDA call fails.
+void transfer_labels_on_gpu(const PartDataset& dataset, std::span<const LabelTransferJob> jobs,
+                            const TransferOptions& options, std::span<std::int16_t> out,
+                            const char* who);
 
 // Every view of `views` against the dataset images `ids` on the GPU (gpu_images()), as
 // CudaImageBank::nearest: out[k].index is a position in `ids`. Throws Unavailable, naming `who`,

@@ -38,7 +38,8 @@ struct SegmentOptions {
   // favours the task's part l* (PipelineOptions::part_vote_weight).
   int favoured_label = -1;
   double favoured_weight = 1.0;
-  SearchDevice device = SearchDevice::cpu;  // where step 1's searches run; the same matches
+  // Where step 1's searches and step 2's label transfers run; the same matches and labels.
+  SearchDevice device = SearchDevice::cpu;
 };
 
 struct Segmentation {
