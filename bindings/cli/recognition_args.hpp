@@ -54,8 +54,8 @@ struct QueryArgs {
         ->capture_default_str()
         ->check(CLI::Range(1, 100));
     c->add_option("--device", device,
-                  "Where the BiSH searches run: cpu or cuda (an NVIDIA GPU; same results). Without "
-                  "a usable GPU, cuda says why and searches on the CPU")
+                  "Where the BiSH searches and label transfers run: cpu or cuda (an NVIDIA GPU; "
+                  "same results). Without a usable GPU, cuda says why and runs on the CPU")
         ->capture_default_str()
         ->check(CLI::IsMember({"cpu", "cuda"}));
     c->add_flag("--no-prune", no_prune, "Exhaustive search (no lower-bound pruning; same results)");

@@ -310,7 +310,8 @@ void bind_recognition(py::module_& m) {
         "first. Returns a dict: 'category', 'labels' (N,) int32 label index per point, "
         "'label_names', 'point_labels' (a name per point), 'provisional' (N,) int32 labels "
         "before refinement, 'voted_points', 'matched_images', and 'scores' when categorised. "
-        "refine: 'graphcut', 'icm' or 'none'. device: 'cpu' or 'cuda', as for categorize. "
+        "refine: 'graphcut', 'icm' or 'none'. device: 'cpu' or 'cuda' (the searches and the "
+        "label transfers; the same labels), as for categorize. "
         "Raises NoSolution when no point gets a vote.");
   m.def(
       "cuda_device",

@@ -1,16 +1,25 @@
 // --device cpu|cuda (issue 12): the names, the fallback that says why, the typed error of the GPU
 // path where it cannot run, and — where a GPU is usable — categorisation and segmentation giving
 // the CPU's exact results through it. On the CPU: the flat per-pair code the GPU runs equals
-// bish() on PSB dataset images, and the GPU check's bank file keeps them exactly.
+// bish() on PSB dataset images, the GPU check's bank file keeps them exactly, and the GPU label
+// transfer's per-pixel code gives transfer_labels()'s labels on a PSB segmentation.
 #include "partgrasp/pipeline/recognition/search_device.hpp"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdint>
 #include <filesystem>
+#include <span>
+#include <vector>
 
 #include "../gpu/flat_bank_file.hpp"
 #include "partgrasp/engine/error.hpp"
+#include "partgrasp/kernels/bish.hpp"
 #include "partgrasp/kernels/flat_bank.hpp"
+#include "partgrasp/kernels/flat_label_bank.hpp"
+#include "partgrasp/kernels/image_search.hpp"
+#include "partgrasp/kernels/label_transfer.hpp"
 #include "partgrasp/pipeline/recognition/categorizer.hpp"
 #include "partgrasp/pipeline/recognition/segmenter.hpp"
 #include "recognition_fixtures.hpp"
@@ -126,6 +135,44 @@ TEST(SearchDevice, FlatCodeEqualsBishOnPsbImages) {
   for (std::size_t t = 0; t < images.size(); t += 7)
     for (std::size_t d = 0; d < images.size(); d += 5)
       ASSERT_EQ(bish(back[t], back[d], {false, true}), bish(*images[t], *images[d], {false, true}));
+}
+
+// The GPU label transfer's per-pixel code, run on the host (flat_transfer_labels), on a real
+// segmentation: the views of PSB Cup/21 matched to their nearest images of a dataset of Cups
+// 22-24, as segment() matches them, labels equal to transfer_labels() in both fill modes.
+TEST(SearchDevice, FlatTransferEqualsTheCpuOnPsbViews) {
+  PARTGRASP_REQUIRE_PSB(psb);
+  const BishPaParams params = bish_pa_params("P1");
+  const PartDataset ds =
+      build_part_dataset(load_psb_clouds(psb, {"Cup"}, {22, 23, 24}, params), params);
+  const std::vector<LabelledCloud> test_cloud = load_psb_clouds(psb, {"Cup"}, {21}, params);
+  ASSERT_EQ(test_cloud.size(), 1u);
+  const TestViews views = make_test_views(unlabelled(test_cloud[0]), params);
+  const std::vector<const SlabImage*> bank = ds.bank();
+  SearchOptions search;
+  search.bish = params.bish_options();
+  const int n = int(views.slabs.size());
+  std::vector<BishMatch> matches(n);
+  std::vector<LabelTransferJob> jobs(n);
+  for (int k = 0; k < n; ++k) {
+    const int d = nearest_image(views.slabs[k], bank, search).index;
+    matches[k] = bish_match(views.slabs[k], ds.images[d].slabs, search.bish);
+    jobs[k] = {views.images.mask_view(k), &views.slabs[k], &ds.images[d].slabs, &matches[k], d};
+  }
+  const FlatLabelBank flat = make_flat_label_bank(ds.label_bank());
+  const int W = views.images.width, H = views.images.height;
+  const std::size_t pixels = std::size_t(W) * H;
+  for (const bool compat : {true, false}) {
+    std::vector<std::int16_t> cpu(n * pixels), host(n * pixels, 55);
+    std::vector<std::int16_t> scratch(std::size_t(W + H));
+    for (int k = 0; k < n; ++k)
+      transfer_labels(jobs[k].mask, *jobs[k].test, *jobs[k].data, *jobs[k].match,
+                      ds.images[jobs[k].image].labels, TransferOptions{compat}, scratch,
+                      std::span(cpu).subspan(k * pixels, pixels));
+    flat_transfer_labels(flat, jobs, TransferOptions{compat}, host);
+    EXPECT_EQ(host, cpu) << "compat " << compat;
+    EXPECT_GT(std::count_if(cpu.begin(), cpu.end(), [](std::int16_t l) { return l >= 0; }), 100000);
+  }
 }
 
 }  // namespace
