@@ -134,11 +134,14 @@ check() {
     gpu_psb_search_test engine_projector_egl_test engine_projector_cuda_test; do
     echo "######## $t" >>"$log"
     local one="build-gpu/$t.log"
-    if PARTGRASP_GPU_PSB_BANK="$root_dir/$dir/psb.bank" build-gpu/$t >"$one" 2>&1; then
+    # A time limit each: a hung driver call must not spend the machine's few minutes.
+    PARTGRASP_GPU_PSB_BANK="$root_dir/$dir/psb.bank" timeout -k 5 150 build-gpu/$t >"$one" 2>&1
+    local rc=$?
+    if [ $rc -eq 0 ]; then
       echo "$t: passed ($(grep -c '^\[       OK \]' "$one") ok," \
         "$(grep -cE '^\[  SKIPPED \] [A-Za-z].* \([0-9]+ ms\)$' "$one") skipped)"
     else
-      echo "$t: FAILED"
+      echo "$t: FAILED (exit $rc$([ $rc -eq 124 ] && echo ', timed out after 150 s'))"
       grep -E 'Failure|FAILED|Skipped' -A3 "$one" | head -30
       failed=1
     fi
@@ -149,7 +152,7 @@ check() {
   echo "== benchmark"
   local bank=()
   [ -f "$dir/psb.bank" ] && bank=(--psb-bank "$root_dir/$dir/psb.bank")
-  build-gpu/gpu_bench "${bank[@]}" --threads 2 --json "$out/gpu-bench.json" | tee "$out/gpu-bench.md" ||
+  timeout -k 5 150 build-gpu/gpu_bench "${bank[@]}" --threads 2 --json "$out/gpu-bench.json" | tee "$out/gpu-bench.md" ||
     failed=1
   if [ -f "$dir/cpu-2core.json" ]; then
     echo
