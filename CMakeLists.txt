@@ -17,9 +17,10 @@ option(PARTGRASP_WITH_EGL "Build the EGL/OpenGL projection backend" ON)
 option(PARTGRASP_NATIVE "Tune for this machine (-march=native). Off: Debian's PCL is built without it, and mixing breaks Eigen alignment" OFF)
 set(PARTGRASP_SANITIZE "" CACHE STRING "Comma-separated sanitizers, e.g. address,undefined or thread")
 option(PARTGRASP_FUZZ "Build the libFuzzer harnesses of the readers (clang; scripts/fuzz.sh)" OFF)
-# The CUDA nearest-image search (issue 12): on by default when CMake finds a CUDA compiler. It is
-# built for Hopper (sm_90, with PTX for newer GPUs) and Ampere (sm_80); without a GPU at run time
-# the GPU path reports itself unavailable and the CPU path runs.
+# The CUDA paths (issue 12: the nearest-image search, the label transfer and the splatter): on by
+# default when CMake finds a CUDA compiler. They are built for Hopper (sm_90, with PTX for newer
+# GPUs) and Ampere (sm_80); without a GPU at run time the GPU path reports itself unavailable and
+# the CPU path runs.
 if(NOT DEFINED PARTGRASP_CUDA)
   if(NOT DEFINED CMAKE_CUDA_COMPILER AND NOT DEFINED ENV{CUDACXX}
      AND EXISTS /usr/local/cuda/bin/nvcc)
@@ -32,13 +33,14 @@ if(NOT DEFINED PARTGRASP_CUDA)
     set(_cuda_default ON)
   endif()
 endif()
-option(PARTGRASP_CUDA "Build the CUDA BiSH search (needs nvcc)" ${_cuda_default})
+option(PARTGRASP_CUDA "Build the CUDA search, label transfer and splatter (needs nvcc)"
+  ${_cuda_default})
 include(cmake/partgrasp_cuda.cmake)
 if(PARTGRASP_CUDA)
   partgrasp_enable_cuda()
-  message(STATUS "partgrasp: CUDA search on (${CMAKE_CUDA_COMPILER}, architectures ${CMAKE_CUDA_ARCHITECTURES})")
+  message(STATUS "partgrasp: CUDA on (${CMAKE_CUDA_COMPILER}, architectures ${CMAKE_CUDA_ARCHITECTURES})")
 else()
-  message(STATUS "partgrasp: CUDA search off")
+  message(STATUS "partgrasp: CUDA off")
 endif()
 
 include(cmake/partgrasp_options.cmake)

@@ -78,13 +78,13 @@ result_without_times(${W}/b1/${mug_result} batched)
 if(NOT single STREQUAL batched)
   message(FATAL_ERROR "batch result differs from `partgrasp segment`:\n${batched}\n---\n${single}")
 endif()
-# --device cuda gives the same result; without a usable GPU it says why and searches on the CPU
+# --device cuda gives the same result; without a usable GPU it says why and runs on the CPU
 # (and the JSON says where the search ran).
 run("segment, cuda" 0 segment --dataset ${W}/ds.pgds builtin:mug --device cuda
     --json ${W}/mug_cuda.json)
 file(READ ${W}/mug_cuda.json j)
 string(JSON used GET "${j}" options search_device)
-if(used STREQUAL "cpu" AND NOT err MATCHES "--device cuda: cuda unavailable \\(.+\\); searching on the CPU")
+if(used STREQUAL "cpu" AND NOT err MATCHES "--device cuda: cuda unavailable \\(.+\\); running on the CPU")
   message(FATAL_ERROR "segment --device cuda ran on the CPU without saying why: ${err}")
 endif()
 if(NOT used MATCHES "^(cpu|cuda)$")

@@ -55,7 +55,7 @@ TEST(SearchDevice, NamesAndTheFallbackThatSaysWhy) {
   } else {
     EXPECT_EQ(used, SearchDevice::cpu);
     EXPECT_NE(note.find(info.reason), std::string::npos) << note;
-    EXPECT_NE(note.find("searching on the CPU"), std::string::npos) << note;
+    EXPECT_NE(note.find("running on the CPU"), std::string::npos) << note;
   }
 }
 

@@ -103,7 +103,7 @@ SearchDevice usable_search_device(SearchDevice requested, std::string* note) {
   if (requested != SearchDevice::cuda) return requested;
   const CudaDeviceInfo info = cuda_device_info();
   if (info.available) return SearchDevice::cuda;
-  if (note != nullptr) *note = "cuda unavailable (" + info.reason + "); searching on the CPU";
+  if (note != nullptr) *note = "cuda unavailable (" + info.reason + "); running on the CPU";
   return SearchDevice::cpu;
 }
 

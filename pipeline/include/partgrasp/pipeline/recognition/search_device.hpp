@@ -64,7 +64,7 @@ std::vector<NearestImage> nearest_views_on_gpu(const PartDataset& dataset,
                                                const char* who);
 
 // For callers that fall back: `requested`, or cpu when it is cuda and the GPU path cannot run
-// here, with *note (when given) saying why: "cuda unavailable (REASON); searching on the CPU".
+// here, with *note (when given) saying why: "cuda unavailable (REASON); running on the CPU".
 SearchDevice usable_search_device(SearchDevice requested, std::string* note = nullptr);
 
 }  // namespace partgrasp
