@@ -87,7 +87,7 @@ struct CudaLabelBank::Impl {
               at<std::int32_t>(d, o_norm2), at<std::uint32_t>(d, o_ring_end),
               at<double>(d, o_cos),         at<double>(d, o_sin)};
   }
-  FlatLabelBank host_shape;  // the sizes, for validating jobs (runs and offsets left empty)
+  std::vector<std::int32_t> widths, heights;  // each image's size, for validating jobs
 };
 
 CudaLabelBank::CudaLabelBank(std::span<const LabelRunImage* const> images) {
@@ -96,8 +96,8 @@ CudaLabelBank::CudaLabelBank(std::span<const LabelRunImage* const> images) {
   if (!info.available) throw CudaUnavailable("cuda label transfer: " + info.reason);
   PARTGRASP_CUDA_CHECK(cudaSetDevice(0));
   impl_ = std::make_unique<Impl>(flat);
-  impl_->host_shape.width = flat.width;
-  impl_->host_shape.height = flat.height;
+  impl_->widths = flat.width;
+  impl_->heights = flat.height;
 }
 
 CudaLabelBank::~CudaLabelBank() = default;
@@ -114,13 +114,14 @@ std::size_t CudaLabelBank::device_bytes() const {
 void CudaLabelBank::transfer_labels(std::span<const LabelTransferJob> jobs,
                                     const TransferOptions& options,
                                     std::span<std::int16_t> out) const {
+  // The grid's y limit, checked before the batch is prepared.
+  if (jobs.size() > 65535)
+    throw std::invalid_argument("cuda label transfer: " + std::to_string(jobs.size()) +
+                                " jobs in one call, at most 65535");
   const label_fill::TransferBatch batch = label_fill::make_transfer_batch(
-      impl_->host_shape, jobs, options, out.size(), "cuda label transfer");
+      impl_->widths, impl_->heights, jobs, options, out.size(), "cuda label transfer");
   const std::size_t pixels = batch.pixels();
   if (batch.jobs() == 0 || pixels == 0) return;
-  if (batch.jobs() > 65535)
-    throw std::invalid_argument("cuda label transfer: " + std::to_string(batch.jobs()) +
-                                " jobs in one call, at most 65535");
   PARTGRASP_CUDA_CHECK(cudaSetDevice(0));
   // One buffer: the masks, line maps and image indices uploaded, then the label planes.
   Layout layout;

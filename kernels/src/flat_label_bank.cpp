@@ -2,6 +2,7 @@
 // run on the host (flat_label_bank.hpp, transfer_batch.hpp).
 #include "partgrasp/kernels/flat_label_bank.hpp"
 
+#include <algorithm>
 #include <cstring>
 #include <limits>
 #include <stdexcept>
@@ -67,9 +68,12 @@ FlatLabelBank make_flat_label_bank(std::span<const LabelRunImage* const> images)
 
 namespace label_fill {
 
-TransferBatch make_transfer_batch(const FlatLabelBank& bank, std::span<const LabelTransferJob> jobs,
+TransferBatch make_transfer_batch(std::span<const std::int32_t> widths,
+                                  std::span<const std::int32_t> heights,
+                                  std::span<const LabelTransferJob> jobs,
                                   const TransferOptions& options, std::size_t out_size,
                                   const char* who) {
+  const int images = int(widths.size());
   TransferBatch batch;
   if (jobs.empty()) return batch;
   batch.width = jobs[0].mask.width;
@@ -88,9 +92,9 @@ TransferBatch make_transfer_batch(const FlatLabelBank& bank, std::span<const Lab
     const std::string name = std::string(who) + ": job " + std::to_string(k);
     if (job.test == nullptr || job.data == nullptr || job.match == nullptr)
       fail(name + " has a null test, dataset or match pointer");
-    if (job.image < 0 || job.image >= bank.images())
+    if (job.image < 0 || job.image >= images)
       fail(name + " names label image " + std::to_string(job.image) + ", expected 0.." +
-           std::to_string(bank.images() - 1));
+           std::to_string(images - 1));
     if (job.mask.width != W || job.mask.height != H)
       fail(name + " has a " + std::to_string(job.mask.width) + "x" +
            std::to_string(job.mask.height) + " mask, job 0 a " + std::to_string(W) + "x" +
@@ -102,14 +106,14 @@ TransferBatch make_transfer_batch(const FlatLabelBank& bank, std::span<const Lab
            std::to_string(job.test->cols.lines) + " columns, the mask is " + std::to_string(W) +
            "x" + std::to_string(H));
     try {
-      pixel_map(*job.test, *job.data, *job.match, bank.width[job.image], bank.height[job.image],
-                options, std::span(batch.lines).subspan(k * (std::size_t(H) + W), H + W));
+      pixel_map(*job.test, *job.data, *job.match, widths[job.image], heights[job.image], options,
+                std::span(batch.lines).subspan(k * (std::size_t(H) + W), H + W));
     } catch (const std::invalid_argument& e) {
       fail(name + ": " + e.what());
     }
     for (int r = 0; r < H; ++r)
-      for (int c = 0; c < W; ++c)
-        batch.masks[k * pixels + std::size_t(r) * W + c] = job.mask.at(r, c) ? 1 : 0;
+      std::copy_n(job.mask.data + std::size_t(r) * job.mask.stride, W,
+                  batch.masks.data() + k * pixels + std::size_t(r) * W);
     batch.images[k] = job.image;
   }
   return batch;
@@ -119,8 +123,8 @@ TransferBatch make_transfer_batch(const FlatLabelBank& bank, std::span<const Lab
 
 void flat_transfer_labels(const FlatLabelBank& bank, std::span<const LabelTransferJob> jobs,
                           const TransferOptions& options, std::span<std::int16_t> out) {
-  const label_fill::TransferBatch batch =
-      label_fill::make_transfer_batch(bank, jobs, options, out.size(), "flat_transfer_labels");
+  const label_fill::TransferBatch batch = label_fill::make_transfer_batch(
+      bank.width, bank.height, jobs, options, out.size(), "flat_transfer_labels");
   const label_fill::FlatLabels labels = label_fill::host_view(bank);
   const label_fill::SpiralTable spiral = label_fill::spiral_offsets().table();
   const int W = batch.width, H = batch.height;

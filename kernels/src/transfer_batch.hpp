@@ -34,7 +34,7 @@ inline FlatLabels host_view(const FlatLabelBank& bank) {
 
 struct TransferBatch {
   int width = 0, height = 0;         // every job's mask
-  std::vector<std::uint8_t> masks;   // jobs × W·H, 1 on object pixels
+  std::vector<std::uint8_t> masks;   // jobs × W·H, nonzero on object pixels (as in MaskView)
   std::vector<std::int16_t> lines;   // jobs × (H + W): ρ then γ (pixel_map())
   std::vector<std::int32_t> images;  // per job, its bank image
 
@@ -42,9 +42,12 @@ struct TransferBatch {
   std::size_t pixels() const { return std::size_t(width) * std::size_t(height); }
 };
 
-// Validates the jobs against `bank` (as flat_transfer_labels() documents; `who` prefixes the
-// messages) and `out_size` against jobs × W·H, and prepares the batch.
-TransferBatch make_transfer_batch(const FlatLabelBank& bank, std::span<const LabelTransferJob> jobs,
+// Validates the jobs against the bank's label image sizes (widths[i] × heights[i] for image i;
+// the checks flat_transfer_labels() documents, `who` prefixing the messages) and `out_size`
+// against jobs × W·H, and prepares the batch.
+TransferBatch make_transfer_batch(std::span<const std::int32_t> widths,
+                                  std::span<const std::int32_t> heights,
+                                  std::span<const LabelTransferJob> jobs,
                                   const TransferOptions& options, std::size_t out_size,
                                   const char* who);
 
