@@ -16,27 +16,31 @@ SearchDevice search_device_from_string(std::string_view name) {
   throw InvalidInput("unknown search device '" + std::string(name) + "' (expected cpu or cuda)");
 }
 
-const CudaImageBank& gpu_images(const PartDataset& dataset) {
-  const std::shared_ptr<const CudaImageBank> bank = dataset.gpu.get([&] {
+namespace {
+
+// The bank in `cache`, uploaded from `images` (the dataset's pointers, entry i for image i) on the
+// first call; CudaUnavailable becomes Unavailable. The cache outlives the reference: the dataset
+// keeps the bank until it is copied over.
+template <typename Bank, typename Images>
+const Bank& cached_upload(const GpuUpload<Bank>& cache, const Images& images) {
+  const std::shared_ptr<const Bank> bank = cache.get([&] {
     try {
-      return std::make_shared<const CudaImageBank>(dataset.bank());
+      return std::make_shared<const Bank>(images());
     } catch (const CudaUnavailable& e) {
       throw Unavailable(e.what());
     }
   });
-  // The cache outlives this reference: the dataset keeps the bank until it is copied over.
   return *bank;
 }
 
+}  // namespace
+
+const CudaImageBank& gpu_images(const PartDataset& dataset) {
+  return cached_upload(dataset.gpu, [&] { return dataset.bank(); });
+}
+
 const CudaLabelBank& gpu_labels(const PartDataset& dataset) {
-  const std::shared_ptr<const CudaLabelBank> bank = dataset.gpu_labels.get([&] {
-    try {
-      return std::make_shared<const CudaLabelBank>(dataset.label_bank());
-    } catch (const CudaUnavailable& e) {
-      throw Unavailable(e.what());
-    }
-  });
-  return *bank;
+  return cached_upload(dataset.gpu_labels, [&] { return dataset.label_bank(); });
 }
 
 void transfer_labels_on_gpu(const PartDataset& dataset, std::span<const LabelTransferJob> jobs,
