@@ -7,7 +7,6 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
-#include <span>
 #include <string>
 #include <vector>
 
@@ -18,6 +17,7 @@
 #include "partgrasp/kernels/image_search.hpp"
 #include "psb_transfer_jobs.hpp"
 #include "slab_fixtures.hpp"
+#include "transfer_fixtures.hpp"
 
 namespace partgrasp {
 namespace {
@@ -105,17 +105,16 @@ class GpuPsbTransfer : public ::testing::Test {
 
   // transfer_labels() of every job, and how many pixels it labelled.
   std::vector<std::int16_t> cpu_planes(bool compat, std::int64_t* labelled) const {
-    const std::size_t pixels = std::size_t(jobs_.width) * jobs_.height;
-    std::vector<std::int16_t> planes(jobs_.jobs.size() * pixels);
-    std::vector<std::int16_t> scratch(std::size_t(jobs_.width + jobs_.height));
-    for (std::size_t k = 0; k < jobs_.jobs.size(); ++k) {
-      const LabelTransferJob& job = jobs_.jobs[k];
-      transfer_labels(job.mask, *job.test, *job.data, *job.match, jobs_.labels[job.image],
-                      TransferOptions{compat}, scratch,
-                      std::span(planes).subspan(k * pixels, pixels));
-    }
+    const std::vector<std::int16_t> planes =
+        test::transfer_each(jobs_.jobs, label_pointers(), TransferOptions{compat});
     *labelled = std::count_if(planes.begin(), planes.end(), [](std::int16_t l) { return l >= 0; });
     return planes;
+  }
+
+  std::vector<const LabelRunImage*> label_pointers() const {
+    std::vector<const LabelRunImage*> out;
+    for (const LabelRunImage& l : jobs_.labels) out.push_back(&l);
+    return out;
   }
 
   void expect_equal(const std::vector<std::int16_t>& got, const std::vector<std::int16_t>& want,
@@ -148,9 +147,7 @@ TEST_F(GpuPsbTransfer, FlatCodeEqualsTheCpu) {
 TEST_F(GpuPsbTransfer, CudaEqualsTheCpu) {
   const CudaDeviceInfo info = cuda_device_info();
   if (!info.available) GTEST_SKIP() << "no GPU: " << info.reason;
-  std::vector<const LabelRunImage*> images;
-  for (const LabelRunImage& l : jobs_.labels) images.push_back(&l);
-  const CudaLabelBank bank(images);
+  const CudaLabelBank bank(label_pointers());
   for (const bool compat : {true, false}) {
     std::int64_t labelled = 0;
     const std::vector<std::int16_t> cpu = cpu_planes(compat, &labelled);

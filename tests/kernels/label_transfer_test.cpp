@@ -24,6 +24,7 @@
 #include "partgrasp/kernels/flat_label_bank.hpp"
 
 #include "slab_fixtures.hpp"
+#include "transfer_fixtures.hpp"
 
 // Counts heap allocations while `counting` is set, to check that the kernels allocate nothing per
 // call (architecture.md: no allocation in inner loops). Replaces the global allocation functions
@@ -1252,13 +1253,11 @@ struct CpuTransfer {
 CpuTransfer cpu_transfer(const TransferBatchFixture& f, bool compat) {
   CpuTransfer out;
   const std::size_t pixels = std::size_t(f.width) * f.height;
-  out.planes.assign(f.jobs.size() * pixels, 77);
+  out.planes = test::transfer_each(f.jobs, f.label_pointers(), TransferOptions{compat});
   std::vector<std::int16_t> lines(std::size_t(f.width + f.height));
   for (std::size_t k = 0; k < f.jobs.size(); ++k) {
     const LabelTransferJob& job = f.jobs[k];
     const LabelRunImage& labels = f.labels[job.image];
-    transfer_labels(job.mask, *job.test, *job.data, *job.match, labels, TransferOptions{compat},
-                    lines, std::span(out.planes).subspan(k * pixels, pixels));
     pixel_map(*job.test, *job.data, *job.match, labels.width, labels.height,
               TransferOptions{compat}, lines);
     for (int r = 0; r < f.height; ++r)

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "../gpu/flat_bank_file.hpp"
+#include "../kernels/transfer_fixtures.hpp"
 #include "partgrasp/engine/error.hpp"
 #include "partgrasp/kernels/bish.hpp"
 #include "partgrasp/kernels/flat_bank.hpp"
@@ -163,12 +164,9 @@ TEST(SearchDevice, FlatTransferEqualsTheCpuOnPsbViews) {
   const int W = views.images.width, H = views.images.height;
   const std::size_t pixels = std::size_t(W) * H;
   for (const bool compat : {true, false}) {
-    std::vector<std::int16_t> cpu(n * pixels), host(n * pixels, 55);
-    std::vector<std::int16_t> scratch(std::size_t(W + H));
-    for (int k = 0; k < n; ++k)
-      transfer_labels(jobs[k].mask, *jobs[k].test, *jobs[k].data, *jobs[k].match,
-                      ds.images[jobs[k].image].labels, TransferOptions{compat}, scratch,
-                      std::span(cpu).subspan(k * pixels, pixels));
+    const std::vector<std::int16_t> cpu =
+        test::transfer_each(jobs, ds.label_bank(), TransferOptions{compat});
+    std::vector<std::int16_t> host(n * pixels, 55);
     flat_transfer_labels(flat, jobs, TransferOptions{compat}, host);
     EXPECT_EQ(host, cpu) << "compat " << compat;
     EXPECT_GT(std::count_if(cpu.begin(), cpu.end(), [](std::int16_t l) { return l >= 0; }), 100000);
