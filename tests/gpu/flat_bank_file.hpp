@@ -37,29 +37,46 @@ void get(std::ifstream& in, std::vector<T>& v, const std::string& file) {
   in.read(reinterpret_cast<char*>(v.data()), std::streamsize(n * sizeof(T)));
   if (!in) throw std::runtime_error(file + ": truncated");
 }
-}  // namespace flat_file_detail
 
-inline void save_flat_bank(const FlatSlabBank& b, const std::filesystem::path& path) {
+// Writes magic and then what `write` puts into the stream, to a temporary name renamed over
+// `path` once complete.
+template <typename Write>
+void save_with_magic(const std::filesystem::path& path, const char (&magic)[9],
+                     const Write& write) {
   const std::filesystem::path tmp = path.string() + ".tmp";
   {
     std::ofstream out(tmp, std::ios::binary);
-    out.write("PGFLATB1", 8);
-    using flat_file_detail::put;
-    put(out, b.slab_begin), put(out, b.slab_count), put(out, b.length);
-    put(out, b.first), put(out, b.last), put(out, b.run_count);
-    put(out, b.run_begin), put(out, b.hole_begin), put(out, b.runs);
+    out.write(magic, 8);
+    write(out);
     if (!out) throw std::runtime_error(tmp.string() + ": write failed");
   }
   std::filesystem::rename(tmp, path);
 }
 
+// Opens `path` and reads past its magic; throws, saying the file is not `what`, otherwise.
+inline std::ifstream open_with_magic(const std::filesystem::path& path, const char (&magic)[9],
+                                     const char* what) {
+  std::ifstream in(path, std::ios::binary);
+  char found[8] = {};
+  in.read(found, 8);
+  if (!in || std::memcmp(found, magic, 8) != 0)
+    throw std::runtime_error(path.string() + ": not " + what + " (magic " + magic + ")");
+  return in;
+}
+}  // namespace flat_file_detail
+
+inline void save_flat_bank(const FlatSlabBank& b, const std::filesystem::path& path) {
+  flat_file_detail::save_with_magic(path, "PGFLATB1", [&](std::ofstream& out) {
+    using flat_file_detail::put;
+    put(out, b.slab_begin), put(out, b.slab_count), put(out, b.length);
+    put(out, b.first), put(out, b.last), put(out, b.run_count);
+    put(out, b.run_begin), put(out, b.hole_begin), put(out, b.runs);
+  });
+}
+
 inline FlatSlabBank load_flat_bank(const std::filesystem::path& path) {
   const std::string file = path.string();
-  std::ifstream in(path, std::ios::binary);
-  char magic[8] = {};
-  in.read(magic, 8);
-  if (!in || std::memcmp(magic, "PGFLATB1", 8) != 0)
-    throw std::runtime_error(file + ": not a flat bank (magic PGFLATB1)");
+  std::ifstream in = flat_file_detail::open_with_magic(path, "PGFLATB1", "a flat bank");
   FlatSlabBank b;
   using flat_file_detail::get;
   get(in, b.slab_begin, file), get(in, b.slab_count, file), get(in, b.length, file);
@@ -115,10 +132,7 @@ struct LabelledImages {
 };
 
 inline void save_labelled_images(const LabelledImages& l, const std::filesystem::path& path) {
-  const std::filesystem::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    out.write("PGFLATL1", 8);
+  flat_file_detail::save_with_magic(path, "PGFLATL1", [&](std::ofstream& out) {
     using flat_file_detail::put;
     put(out, l.ids);
     for (const SlabImage& image : l.slabs)
@@ -130,18 +144,12 @@ inline void save_labelled_images(const LabelledImages& l, const std::filesystem:
     const FlatLabelBank& b = l.labels;
     put(out, b.width), put(out, b.height), put(out, b.last_ring), put(out, b.row_begin);
     put(out, b.row_offsets), put(out, b.runs);
-    if (!out) throw std::runtime_error(tmp.string() + ": write failed");
-  }
-  std::filesystem::rename(tmp, path);
+  });
 }
 
 inline LabelledImages load_labelled_images(const std::filesystem::path& path) {
   const std::string file = path.string();
-  std::ifstream in(path, std::ios::binary);
-  char magic[8] = {};
-  in.read(magic, 8);
-  if (!in || std::memcmp(magic, "PGFLATL1", 8) != 0)
-    throw std::runtime_error(file + ": not a labelled-images file (magic PGFLATL1)");
+  std::ifstream in = flat_file_detail::open_with_magic(path, "PGFLATL1", "a labelled-images file");
   LabelledImages l;
   using flat_file_detail::get;
   get(in, l.ids, file);
